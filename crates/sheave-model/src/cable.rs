@@ -1,0 +1,291 @@
+//! Kinematics of one cable: the swivel-pulley model and the point anchor, exactly as
+//! `conventions.md` ("Swivel pulley geometry") defines them.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// Why the geometry of a cable is undefined at a pose.
+#[derive(Clone, Copy, Debug, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    /// The platform anchor lies on the swivel axis (`s = 0`): the swivel angle is undefined.
+    #[error(
+        "cable {cable}: the platform anchor lies on the swivel axis (s = {s:.3e} m), so the swivel angle is undefined"
+    )]
+    OnSwivelAxis {
+        /// Cable index (1-based).
+        cable: usize,
+        /// Distance of the anchor from the axis (m).
+        s: f64,
+    },
+    /// The platform anchor lies inside the pulley circle: no tangent exists.
+    #[error(
+        "cable {cable}: the platform anchor lies inside the pulley circle (h^2 + (s - r)^2 - r^2 = {gap:.3e} m^2), so no tangent point exists"
+    )]
+    InsidePulley {
+        /// Cable index (1-based).
+        cable: usize,
+        /// `h^2 + (s - r)^2 - r^2` (m^2), not positive.
+        gap: f64,
+    },
+    /// Frame and platform anchors coincide: the cable direction is undefined.
+    #[error(
+        "cable {cable}: the platform anchor coincides with the frame anchor, so the cable direction is undefined"
+    )]
+    ZeroLength {
+        /// Cable index (1-based).
+        cable: usize,
+    },
+    /// A non-finite pose or anchor position reached the kinematics.
+    #[error("cable {cable}: a non-finite value reached the cable kinematics")]
+    NonFinite {
+        /// Cable index (1-based).
+        cable: usize,
+    },
+}
+
+/// Below this distance from the swivel axis (m) the swivel angle is treated as undefined.
+/// Assumed: 1 um is far below every pulley radius and every sensor's resolution.
+pub const AXIS_EPS: f64 = 1e-6;
+
+/// A swivel pulley (conventions.md): entry point `d` on the swivel axis, right-handed
+/// orthonormal frame `(i, j, k)` with `k` the swivel axis in the incoming cable's
+/// direction of travel and `i` the zero of the swivel angle, radius `r` to the cable's
+/// centre line.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SwivelPulley {
+    /// Entry point D (m, world frame).
+    pub d: Vector3<f64>,
+    /// Zero direction of the swivel angle.
+    pub i: Vector3<f64>,
+    /// `k x i`.
+    pub j: Vector3<f64>,
+    /// Swivel axis, along the incoming cable's travel.
+    pub k: Vector3<f64>,
+    /// Pulley radius (m), positive.
+    pub r: f64,
+}
+
+/// A fixed frame anchor without a pulley: the cable runs straight from `position`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PointAnchor {
+    /// The anchor point D (m, world frame).
+    pub position: Vector3<f64>,
+}
+
+/// Where a cable leaves the frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub enum FrameAnchor {
+    /// A swivel pulley.
+    SwivelPulley(SwivelPulley),
+    /// A point (the `r = 0` limit of the pulley, with no swivel angle).
+    Point(PointAnchor),
+}
+
+impl FrameAnchor {
+    /// The point D where the cable meets the frame (entry point of a pulley).
+    pub fn entry_point(&self) -> Vector3<f64> {
+        match self {
+            FrameAnchor::SwivelPulley(p) => p.d,
+            FrameAnchor::Point(p) => p.position,
+        }
+    }
+
+    /// Pulley radius, 0 for a point anchor.
+    pub fn radius(&self) -> f64 {
+        match self {
+            FrameAnchor::SwivelPulley(p) => p.r,
+            FrameAnchor::Point(_) => 0.0,
+        }
+    }
+
+    /// Evaluates the cable from this anchor to the world point `a`.
+    ///
+    /// `cable` is only used to label errors.
+    #[inline]
+    pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
+        match self {
+            FrameAnchor::SwivelPulley(p) => p.evaluate(a, cable),
+            FrameAnchor::Point(p) => p.evaluate(a, cable),
+        }
+    }
+}
+
+/// Everything the kinematics knows about one cable at one platform-anchor position.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CableState {
+    /// Cable length from D to A, wrapped arc included (m).
+    pub length: f64,
+    /// Length of the straight segment `|a - b|` (m).
+    pub straight_length: f64,
+    /// Swivel angle `sigma` (rad, in (-pi, pi]); `None` for a point anchor.
+    pub swivel_angle: Option<f64>,
+    /// Wrap angle `beta = pi - psi` (rad); 0 for a point anchor. May exceed pi.
+    pub wrap_angle: f64,
+    /// Tangency angle `psi` (rad).
+    pub tangency_angle: f64,
+    /// Exit point B where the cable leaves the pulley (D for a point anchor).
+    pub exit_point: Vector3<f64>,
+    /// Unit cable direction `t = (a - b) / |a - b|`; the cable pulls the platform
+    /// with `-tension * t`.
+    pub direction: Vector3<f64>,
+    /// Pulley centre C (D for a point anchor).
+    pub center: Vector3<f64>,
+    /// `dl/da` (= `direction`).
+    pub length_gradient: Vector3<f64>,
+    /// `d|a - b|/da`.
+    pub straight_gradient: Vector3<f64>,
+    /// `dsigma/da`; zero for a point anchor.
+    pub swivel_gradient: Vector3<f64>,
+}
+
+impl CableState {
+    /// `dbeta/da`, from `l = r beta + |a - b|`: `(dl/da - d|a-b|/da) / r`; zero for a
+    /// point anchor.
+    pub fn wrap_gradient(&self, r: f64) -> Vector3<f64> {
+        if r > 0.0 {
+            (self.length_gradient - self.straight_gradient) / r
+        } else {
+            Vector3::zeros()
+        }
+    }
+}
+
+impl SwivelPulley {
+    /// Evaluates the pulley model for the platform anchor at world point `a`.
+    #[inline]
+    pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
+        let rho = a - self.d;
+        let ri = self.i.dot(&rho);
+        let rj = self.j.dot(&rho);
+        let h = self.k.dot(&rho);
+        let s = ri.hypot(rj);
+        if !(s.is_finite() && h.is_finite()) {
+            return Err(GeometryError::NonFinite { cable });
+        }
+        if s < AXIS_EPS {
+            return Err(GeometryError::OnSwivelAxis { cable, s });
+        }
+        let r = self.r;
+        let gap = h * h + (s - r) * (s - r) - r * r;
+        if gap <= 0.0 {
+            return Err(GeometryError::InsidePulley { cable, gap });
+        }
+        let sigma = rj.atan2(ri);
+        let (sin_s, cos_s) = (rj / s, ri / s);
+        let u = self.i * cos_s + self.j * sin_s;
+        let hs = h / s;
+        let psi = 2.0 * (hs + (hs * hs + 1.0 - 2.0 * r / s).sqrt()).atan();
+        let beta = PI - psi;
+        let (sin_p, cos_p) = psi.sin_cos();
+        let center = self.d + u * r;
+        let n = u * cos_p + self.k * sin_p;
+        let exit_point = center + n * r;
+        let direction = u * sin_p - self.k * cos_p;
+        let straight = gap.sqrt();
+        let straight_gradient = (self.k * h + u * (s - r)) / straight;
+        let swivel_gradient = (self.j * cos_s - self.i * sin_s) / s;
+        Ok(CableState {
+            length: r * beta + straight,
+            straight_length: straight,
+            swivel_angle: Some(super::wrap_angle(sigma)),
+            wrap_angle: beta,
+            tangency_angle: psi,
+            exit_point,
+            direction,
+            center,
+            length_gradient: direction,
+            straight_gradient,
+            swivel_gradient,
+        })
+    }
+}
+
+impl PointAnchor {
+    /// Evaluates the straight cable from the anchor to world point `a`.
+    #[inline]
+    pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
+        let v = a - self.position;
+        let l = v.norm();
+        if !l.is_finite() {
+            return Err(GeometryError::NonFinite { cable });
+        }
+        if l < AXIS_EPS {
+            return Err(GeometryError::ZeroLength { cable });
+        }
+        let t = v / l;
+        Ok(CableState {
+            length: l,
+            straight_length: l,
+            swivel_angle: None,
+            wrap_angle: 0.0,
+            tangency_angle: PI,
+            exit_point: self.position,
+            direction: t,
+            center: self.position,
+            length_gradient: t,
+            straight_gradient: t,
+            swivel_gradient: Vector3::zeros(),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn oracle_pulley() -> SwivelPulley {
+        SwivelPulley {
+            d: Vector3::zeros(),
+            i: Vector3::x(),
+            j: Vector3::y(),
+            k: Vector3::z(),
+            r: 0.03,
+        }
+    }
+
+    #[test]
+    fn wrap_beyond_pi_oracle() {
+        // Issue 2: beta = 3.3419 rad, l = 0.298247 m (quoted truncated to 6 decimals; exact 0.2982478).
+        let st = oracle_pulley()
+            .evaluate(&Vector3::new(0.02, 0.0, -0.2), 1)
+            .unwrap();
+        assert!(
+            (st.wrap_angle - 3.3419).abs() < 5e-5,
+            "beta = {}",
+            st.wrap_angle
+        );
+        assert!((st.length - 0.298247).abs() < 1e-6, "l = {}", st.length);
+        assert_eq!(st.swivel_angle, Some(0.0));
+    }
+
+    #[test]
+    fn exit_point_and_direction_are_consistent() {
+        let p = oracle_pulley();
+        let a = Vector3::new(0.5, 0.3, -0.7);
+        let st = p.evaluate(&a, 1).unwrap();
+        let ab = a - st.exit_point;
+        assert!((ab.norm() - st.straight_length).abs() < 1e-12);
+        assert!((ab.normalize() - st.direction).norm() < 1e-12);
+        // B is on the pulley circle and the cable is tangent there.
+        assert!(((st.exit_point - st.center).norm() - p.r).abs() < 1e-12);
+        assert!((st.exit_point - st.center).dot(&st.direction).abs() < 1e-12);
+    }
+
+    #[test]
+    fn undefined_geometry_is_reported() {
+        let p = oracle_pulley();
+        assert!(matches!(
+            p.evaluate(&Vector3::new(0.0, 0.0, 0.5), 3),
+            Err(GeometryError::OnSwivelAxis { cable: 3, .. })
+        ));
+        assert!(matches!(
+            p.evaluate(&Vector3::new(0.03, 0.0, 0.01), 2),
+            Err(GeometryError::InsidePulley { cable: 2, .. })
+        ));
+        assert!(matches!(
+            p.evaluate(&Vector3::new(f64::NAN, 0.0, 0.01), 2),
+            Err(GeometryError::NonFinite { .. })
+        ));
+    }
+}

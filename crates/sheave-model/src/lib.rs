@@ -1,0 +1,26 @@
+//! # sheave-model
+//!
+//! Robot descriptions, validation and kinematics for cable-driven parallel robots
+//! (CDPRs): the bottom layer of sheave. See `docs/kinematics.md` for the mathematics.
+//!
+//! - [`pose`]: pose, roll-pitch-yaw rotation, angle wrapping, pose-Jacobian helpers.
+//! - [`cable`]: the swivel-pulley model and the point anchor for one cable.
+//! - [`robot`]: the validated robot model.
+//! - [`description`]: the TOML schema of `robots/*.toml` and its validation.
+
+#![deny(missing_docs)]
+
+pub mod cable;
+pub mod description;
+pub mod pose;
+pub mod robot;
+
+pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
+pub use description::DescriptionError;
+pub use pose::{
+    Pose, PoseFrame, PoseVector, rotation_angle, rotation_rpy, rpy_from_rotation, wrap_angle,
+};
+pub use robot::{
+    Ahrs, Cable, CableSensors, Coordinate, Encoder, Laser, LoadCell, Platform, Robot, RobotClass,
+    SwivelEncoder, Tracker,
+};

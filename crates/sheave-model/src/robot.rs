@@ -1,0 +1,295 @@
+//! The validated robot model the estimator and simulator work on.
+//!
+//! A [`Robot`] is built from a TOML description by [`crate::description`]; every
+//! invariant listed there holds for every `Robot` value.
+
+use crate::cable::{CableState, FrameAnchor, GeometryError};
+use crate::pose::{Pose, PoseFrame, PoseVector};
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// One of the six pose coordinates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Coordinate {
+    /// Position x (m).
+    X,
+    /// Position y (m).
+    Y,
+    /// Position z (m).
+    Z,
+    /// Roll (rad).
+    Roll,
+    /// Pitch (rad).
+    Pitch,
+    /// Yaw (rad).
+    Yaw,
+}
+
+impl Coordinate {
+    /// All six, in pose-vector order.
+    pub const ALL: [Coordinate; 6] = [
+        Coordinate::X,
+        Coordinate::Y,
+        Coordinate::Z,
+        Coordinate::Roll,
+        Coordinate::Pitch,
+        Coordinate::Yaw,
+    ];
+
+    /// Position of this coordinate in the pose vector.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// The name used in files (`x`, ..., `yaw`).
+    pub fn name(self) -> &'static str {
+        ["x", "y", "z", "roll", "pitch", "yaw"][self as usize]
+    }
+
+    /// Parses a file name of a coordinate.
+    pub fn parse(s: &str) -> Option<Coordinate> {
+        Coordinate::ALL.into_iter().find(|c| c.name() == s)
+    }
+}
+
+/// The robot's class, derived from its cables and the platform's six degrees of freedom.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RobotClass {
+    /// Fewer cables than degrees of freedom: some coordinates are set by statics.
+    UnderActuated,
+    /// As many cables as degrees of freedom.
+    FullyActuated,
+    /// More cables than degrees of freedom (redundantly constrained).
+    OverConstrained,
+}
+
+impl fmt::Display for RobotClass {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            RobotClass::UnderActuated => "under-actuated",
+            RobotClass::FullyActuated => "fully actuated",
+            RobotClass::OverConstrained => "over-constrained",
+        })
+    }
+}
+
+/// Mass properties of the platform.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Platform {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of gravity G in the platform frame (m).
+    pub center_of_gravity: Vector3<f64>,
+    /// Inertia about G in the platform frame (kg m^2).
+    pub inertia: Matrix3<f64>,
+}
+
+/// Winch encoder: `length = zero + sign * ratio * counts` (m).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Encoder {
+    /// Transmission ratio (m per count).
+    pub ratio: f64,
+    /// +1 or -1: whether counts grow as the cable pays out.
+    pub sign: f64,
+    /// Cable length at zero counts (m), set by homing.
+    pub zero: f64,
+}
+
+/// Encoder on a pulley's swivel axis.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SwivelEncoder {
+    /// Resolution (rad per count).
+    pub resolution: f64,
+}
+
+/// Load cell measuring the cable tension.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LoadCell {
+    /// Stated accuracy (N).
+    pub accuracy: f64,
+}
+
+/// Laser distance sensor measuring the straight cable segment (DCLM paper, Eq. 2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Laser {
+    /// `l_off1 + l_off2` (m), set at the home pose: straight length = laser + offset.
+    pub offset: f64,
+    /// Repeatability, 1 sigma (m).
+    pub repeatability: f64,
+    /// Accuracy bound (m) for the range it applies to.
+    pub accuracy: f64,
+    /// Output period (s).
+    pub period: f64,
+}
+
+/// Sensors fitted to one cable.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CableSensors {
+    /// Winch encoder (cable length).
+    pub encoder: Option<Encoder>,
+    /// Swivel-angle encoder (pulley anchors only).
+    pub swivel_encoder: Option<SwivelEncoder>,
+    /// Load cell (tension).
+    pub load_cell: Option<LoadCell>,
+    /// Laser direct cable-length sensor.
+    pub laser: Option<Laser>,
+}
+
+/// One cable: where it leaves the frame, where it grips the platform, what it is made
+/// of and what measures it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Cable {
+    /// Index, starting at 1 as in the papers.
+    pub index: usize,
+    /// Frame anchor (swivel pulley or point).
+    pub anchor: FrameAnchor,
+    /// Platform anchor a' in the platform frame (m).
+    pub platform_anchor: Vector3<f64>,
+    /// Axial stiffness EA (N).
+    pub stiffness: f64,
+    /// Weight per unit length (N/m).
+    pub weight_per_length: f64,
+    /// Smallest admissible tension (N).
+    pub tension_min: f64,
+    /// Largest admissible tension (N).
+    pub tension_max: f64,
+    /// Sensors on this cable.
+    pub sensors: CableSensors,
+}
+
+/// AHRS (inclinometer) on the platform.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Ahrs {
+    /// Sensor model, informative.
+    pub model: String,
+    /// Stated accuracy of roll, pitch, yaw (rad).
+    pub accuracy: Vector3<f64>,
+}
+
+/// External tracker providing ground truth.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Tracker {
+    /// Tracker model, informative.
+    pub model: String,
+    /// Position accuracy (m).
+    pub position_accuracy: f64,
+    /// Rotation accuracy (rad).
+    pub rotation_accuracy: f64,
+}
+
+/// A validated cable-driven parallel robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Robot {
+    /// Robot name.
+    pub name: String,
+    /// Platform mass properties.
+    pub platform: Platform,
+    /// The coordinates the winches control (all six unless under-actuated).
+    pub actuated: Vec<Coordinate>,
+    /// Cables, in index order (`cables[k].index == k + 1`).
+    pub cables: Vec<Cable>,
+    /// AHRS, if fitted.
+    pub ahrs: Option<Ahrs>,
+    /// External tracker, if present.
+    pub tracker: Option<Tracker>,
+    /// Home pose: where encoders are zeroed, the default pose of summaries and the
+    /// estimator's documented cold-start guess.
+    pub home: Pose,
+}
+
+impl Robot {
+    /// The robot's class, from its cable count against the platform's six DoF.
+    pub fn class(&self) -> RobotClass {
+        match self.cables.len() {
+            n if n < 6 => RobotClass::UnderActuated,
+            6 => RobotClass::FullyActuated,
+            _ => RobotClass::OverConstrained,
+        }
+    }
+
+    /// Number of cables.
+    pub fn cable_count(&self) -> usize {
+        self.cables.len()
+    }
+
+    /// The cable with 1-based index `index`.
+    pub fn cable(&self, index: usize) -> Option<&Cable> {
+        index.checked_sub(1).and_then(|k| self.cables.get(k))
+    }
+
+    /// Inverse kinematics of every cable at `pose`.
+    pub fn inverse_kinematics(&self, pose: &Pose) -> Result<Vec<CableState>, GeometryError> {
+        let frame = PoseFrame::new(&pose.to_vector());
+        self.cables
+            .iter()
+            .map(|c| c.evaluate(&frame).map(|(s, _)| s))
+            .collect()
+    }
+
+    /// Cable lengths (D to A) at `pose`.
+    pub fn cable_lengths(&self, pose: &Pose) -> Result<Vec<f64>, GeometryError> {
+        Ok(self
+            .inverse_kinematics(pose)?
+            .into_iter()
+            .map(|s| s.length)
+            .collect())
+    }
+
+    /// World position of the platform's centre of gravity at `pose`.
+    pub fn center_of_gravity(&self, pose: &Pose) -> Vector3<f64> {
+        pose.transform_point(&self.platform.center_of_gravity)
+    }
+}
+
+impl Cable {
+    /// Evaluates this cable at a pose frame; also returns the rotated platform-anchor
+    /// offset `R a'` that pose-Jacobian rows need (see [`PoseFrame::point_gradient_row`]).
+    #[inline]
+    pub fn evaluate(&self, frame: &PoseFrame) -> Result<(CableState, Vector3<f64>), GeometryError> {
+        let (a, offset) = frame.point(&self.platform_anchor);
+        self.anchor.evaluate(&a, self.index).map(|s| (s, offset))
+    }
+
+    /// Cable length and its pose-Jacobian row at pose `x`.
+    pub fn length_and_jacobian(&self, x: &PoseVector) -> Result<(f64, [f64; 6]), GeometryError> {
+        let frame = PoseFrame::new(x);
+        let (st, off) = self.evaluate(&frame)?;
+        Ok((
+            st.length,
+            frame.point_gradient_row(&st.length_gradient, &off),
+        ))
+    }
+
+    /// Swivel angle and its pose-Jacobian row at pose `x`; `None` for a point anchor.
+    pub fn swivel_and_jacobian(
+        &self,
+        x: &PoseVector,
+    ) -> Result<Option<(f64, [f64; 6])>, GeometryError> {
+        let frame = PoseFrame::new(x);
+        let (st, off) = self.evaluate(&frame)?;
+        Ok(st
+            .swivel_angle
+            .map(|s| (s, frame.point_gradient_row(&st.swivel_gradient, &off))))
+    }
+
+    /// Straight segment `|a - b|` and its pose-Jacobian row at pose `x`.
+    pub fn straight_and_jacobian(&self, x: &PoseVector) -> Result<(f64, [f64; 6]), GeometryError> {
+        let frame = PoseFrame::new(x);
+        let (st, off) = self.evaluate(&frame)?;
+        Ok((
+            st.straight_length,
+            frame.point_gradient_row(&st.straight_gradient, &off),
+        ))
+    }
+
+    /// Wrap angle and its pose-Jacobian row at pose `x` (zero row for a point anchor).
+    pub fn wrap_and_jacobian(&self, x: &PoseVector) -> Result<(f64, [f64; 6]), GeometryError> {
+        let frame = PoseFrame::new(x);
+        let (st, off) = self.evaluate(&frame)?;
+        let g = st.wrap_gradient(self.anchor.radius());
+        Ok((st.wrap_angle, frame.point_gradient_row(&g, &off)))
+    }
+}
