@@ -1,0 +1,246 @@
+//! Datasets in the CSV format of `conventions.md`: a header row, then one row per
+//! sample; `t` is required and increasing; empty cells are missing values. A cell that
+//! is not a finite number is an error naming the file, row and column.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::path::Path;
+
+/// A problem in a dataset file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DatasetError {
+    /// The file.
+    pub file: String,
+    /// 1-based line in the file (the header is line 1), 0 when not about a line.
+    pub line: usize,
+    /// The column, when the problem is about one.
+    pub column: Option<String>,
+    /// What is wrong.
+    pub message: String,
+    /// How to fix it.
+    pub hint: String,
+}
+
+impl fmt::Display for DatasetError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if self.line > 0 {
+            write!(f, ":{}", self.line)?;
+            if self.line > 1 {
+                write!(f, " (row {})", self.line - 1)?;
+            }
+        }
+        if let Some(c) = &self.column {
+            write!(f, ", column `{c}`")?;
+        }
+        write!(f, ": {}", self.message)?;
+        if !self.hint.is_empty() {
+            write!(f, "; fix: {}", self.hint)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for DatasetError {}
+
+/// A dataset held in memory, row-major; a missing (empty) cell is NaN.
+#[derive(Clone, Debug)]
+pub struct Dataset {
+    source: String,
+    columns: Vec<String>,
+    index: HashMap<String, usize>,
+    data: Vec<f64>,
+    lines: Vec<usize>,
+}
+
+impl Dataset {
+    /// Reads a dataset file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Dataset, DatasetError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| DatasetError {
+            file: file.clone(),
+            line: 0,
+            column: None,
+            message: format!("cannot read the dataset: {e}"),
+            hint: "check the path".into(),
+        })?;
+        Dataset::from_csv_str(&text, &file)
+    }
+
+    /// Parses CSV text; `file` names it in errors.
+    pub fn from_csv_str(text: &str, file: &str) -> Result<Dataset, DatasetError> {
+        let err = |line: usize, column: Option<&str>, message: String, hint: &str| DatasetError {
+            file: file.to_string(),
+            line,
+            column: column.map(str::to_string),
+            message,
+            hint: hint.to_string(),
+        };
+        let mut rdr = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(text.as_bytes());
+        let headers = rdr
+            .headers()
+            .map_err(|e| err(1, None, format!("cannot read the header row: {e}"), "the first line must name the columns, comma-separated"))?
+            .clone();
+        let columns: Vec<String> = headers.iter().map(str::to_string).collect();
+        let mut index = HashMap::new();
+        for (k, c) in columns.iter().enumerate() {
+            if c.is_empty() {
+                return Err(err(1, None, format!("header column {} is empty", k + 1), "name every column"));
+            }
+            if index.insert(c.clone(), k).is_some() {
+                return Err(err(1, Some(c), "the column appears twice in the header".into(), "keep one column of each name"));
+            }
+        }
+        let Some(&t_col) = index.get("t") else {
+            return Err(err(1, Some("t"), "the required time column is missing".into(), "add a `t` column of time stamps in seconds"));
+        };
+        let mut data = Vec::new();
+        let mut lines = Vec::new();
+        let mut last_t = f64::NEG_INFINITY;
+        for rec in rdr.records() {
+            let rec = rec.map_err(|e| {
+                let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
+                err(line, None, format!("malformed CSV row: {e}"), "give every row as many cells as the header has columns")
+            })?;
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            for (k, cell) in rec.iter().enumerate() {
+                let v = if cell.is_empty() {
+                    f64::NAN
+                } else {
+                    match cell.parse::<f64>() {
+                        Ok(v) if v.is_finite() => v,
+                        Ok(_) => return Err(err(line, Some(&columns[k]), format!("`{cell}` is not a finite number"), "give a finite number in SI units, or leave the cell empty if the value is missing")),
+                        Err(_) => return Err(err(line, Some(&columns[k]), format!("`{cell}` is not a number"), "give a number in SI units, or leave the cell empty if the value is missing")),
+                    }
+                };
+                data.push(v);
+            }
+            let t = data[data.len() - columns.len() + t_col];
+            if t.is_nan() {
+                return Err(err(line, Some("t"), "the time stamp is empty".into(), "give every row a time stamp"));
+            }
+            if t < last_t {
+                return Err(err(line, Some("t"), format!("time goes backwards ({t} s after {last_t} s)"), "sort the rows by time, or split runs with a `segment` column and increasing t within the file"));
+            }
+            last_t = t;
+            lines.push(line);
+        }
+        Ok(Dataset { source: file.to_string(), columns, index, data, lines })
+    }
+
+    /// Where the data came from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// Column names in file order.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.lines.len()
+    }
+
+    /// `true` when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty()
+    }
+
+    /// Index of a column.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.index.get(name).copied()
+    }
+
+    /// Row `row` (0-based) as a slice in column order; NaN marks an empty cell.
+    pub fn row(&self, row: usize) -> &[f64] {
+        let n = self.columns.len();
+        &self.data[row * n..(row + 1) * n]
+    }
+
+    /// Value at (row, column index); NaN when empty.
+    pub fn value(&self, row: usize, col: usize) -> f64 {
+        self.data[row * self.columns.len() + col]
+    }
+
+    /// File line of row `row` (0-based), for error messages.
+    pub fn line(&self, row: usize) -> usize {
+        self.lines[row]
+    }
+
+    /// An error about (row, column), located in the file.
+    pub fn error_at(&self, row: usize, col: Option<usize>, message: String, hint: &str) -> DatasetError {
+        DatasetError {
+            file: self.source.clone(),
+            line: self.lines.get(row).copied().unwrap_or(0),
+            column: col.map(|c| self.columns[c].clone()),
+            message,
+            hint: hint.to_string(),
+        }
+    }
+
+    /// An error about a missing column.
+    pub fn missing_column(&self, name: &str, needed_by: &str) -> DatasetError {
+        DatasetError {
+            file: self.source.clone(),
+            line: 1,
+            column: Some(name.to_string()),
+            message: format!("the column is missing, and {needed_by} needs it"),
+            hint: format!("add a `{name}` column (conventions.md lists the dataset columns), or remove what needs it"),
+        }
+    }
+
+    /// The six columns `<prefix>x ... <prefix>yaw` (e.g. `gt_`), if all present.
+    pub fn pose_columns(&self, prefix: &str) -> Option<[usize; 6]> {
+        let names = ["x", "y", "z", "roll", "pitch", "yaw"];
+        let mut out = [0; 6];
+        for (k, n) in names.iter().enumerate() {
+            out[k] = self.column(&format!("{prefix}{n}"))?;
+        }
+        Some(out)
+    }
+
+    /// Contiguous runs of rows with the same `segment` id (one run when there is no
+    /// `segment` column), as row ranges.
+    pub fn segments(&self) -> Vec<std::ops::Range<usize>> {
+        let Some(c) = self.column("segment") else {
+            return if self.is_empty() { vec![] } else { vec![0..self.len()] };
+        };
+        let mut out = Vec::new();
+        let mut start = 0;
+        for r in 1..self.len() {
+            let (a, b) = (self.value(r - 1, c), self.value(r, c));
+            if !(a == b || (a.is_nan() && b.is_nan())) {
+                out.push(start..r);
+                start = r;
+            }
+        }
+        if !self.is_empty() {
+            out.push(start..self.len());
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_and_locates_errors() {
+        let d = Dataset::from_csv_str("t,l_1,segment\n0,1.5,0\n0.1,,0\n0.2,1.6,1\n", "d.csv").unwrap();
+        assert_eq!(d.len(), 3);
+        assert!(d.value(1, 1).is_nan());
+        assert_eq!(d.segments(), vec![0..2, 2..3]);
+        let e = Dataset::from_csv_str("t,l_1\n0,1.5\n0.1,abc\n", "d.csv").unwrap_err();
+        assert_eq!(e.line, 3);
+        assert_eq!(e.column.as_deref(), Some("l_1"));
+        assert!(e.to_string().starts_with("d.csv:3 (row 2), column `l_1`: `abc` is not a number"), "{e}");
+        let e = Dataset::from_csv_str("t,l_1\n0,NaN\n", "d.csv").unwrap_err();
+        assert!(e.message.contains("not a finite number"));
+        let e = Dataset::from_csv_str("time,l_1\n0,1\n", "d.csv").unwrap_err();
+        assert_eq!(e.column.as_deref(), Some("t"));
+    }
+}

@@ -1,0 +1,259 @@
+//! Error models: the expected error `e > 0` of a measurement as a function of an
+//! auxiliary signal (the cable tension `tau`). The estimator weighs the residual by
+//! `1 / e^2` and uses `T = e` as its termination tolerance.
+//!
+//! Built in: [`Constant`], [`Linear`] (`a + b tau`), [`Inverse`] (`c / tau + d`) and
+//! [`Polynomial`]. A user adds a model by implementing [`ErrorModel`] with
+//! `#[typetag::serde]` in their own crate (see `tests/custom_error_model.rs`).
+
+use serde::{Deserialize, Serialize};
+use std::fmt::Debug;
+
+/// Why an error model cannot give an expected error for a sample.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ErrorModelError {
+    /// The model needs the auxiliary signal (tension) but the channel has none.
+    #[error("the `{model}` error model needs a tension, but this channel has no tension signal")]
+    MissingAux {
+        /// Model type name.
+        model: &'static str,
+    },
+    /// The tension is zero or negative where the model is undefined (slack cable).
+    #[error("slack cable: tension {tau} N <= 0, where the `{model}` error model c/tau + d is undefined")]
+    SlackCable {
+        /// Model type name.
+        model: &'static str,
+        /// The tension (N).
+        tau: f64,
+    },
+    /// The model evaluated to a non-positive or non-finite error.
+    #[error("the `{model}` error model gives e = {e} at tau = {tau} N; e must be positive and finite")]
+    NotPositive {
+        /// Model type name.
+        model: &'static str,
+        /// The evaluated error.
+        e: f64,
+        /// The tension (N).
+        tau: f64,
+    },
+}
+
+/// An expected-error model `e(aux)`.
+#[typetag::serde(tag = "type")]
+pub trait ErrorModel: Send + Sync + Debug {
+    /// Expected error `e > 0` in the channel's unit (m or rad) given the auxiliary
+    /// signal. May be `+inf` (the measurement carries no information), never NaN.
+    fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError>;
+
+    /// Whether the model reads the auxiliary signal.
+    fn needs_aux(&self) -> bool {
+        true
+    }
+
+    /// Checks the parameters; the message says what is wrong and how to fix it.
+    fn validate(&self) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// Residual weight `1 / e^2` (vanishes, never NaN or inf, as `e -> inf`) and
+    /// termination tolerance `T = e`.
+    fn weight_and_tolerance(&self, aux: Option<f64>) -> Result<(f64, f64), ErrorModelError> {
+        let e = self.expected_error(aux)?;
+        if e.is_nan() || e <= 0.0 {
+            return Err(ErrorModelError::NotPositive {
+                model: "custom",
+                e,
+                tau: aux.unwrap_or(f64::NAN),
+            });
+        }
+        let w = if e.is_finite() { 1.0 / (e * e) } else { 0.0 };
+        Ok((w, e))
+    }
+}
+
+fn tension(aux: Option<f64>, model: &'static str) -> Result<f64, ErrorModelError> {
+    aux.ok_or(ErrorModelError::MissingAux { model })
+}
+
+fn finite_params(name: &str, params: &[(&str, f64)]) -> Result<(), String> {
+    for (k, v) in params {
+        if !v.is_finite() {
+            return Err(format!("`{name}` parameter `{k}` = {v} is not finite; give a finite number in SI units"));
+        }
+    }
+    Ok(())
+}
+
+fn positive_floor(name: &str, floor: f64) -> Result<(), String> {
+    if floor.is_finite() && floor > 0.0 {
+        Ok(())
+    } else {
+        Err(format!("`{name}` parameter `floor` = {floor} must be positive (the smallest error the model may give, e.g. the sensor resolution)"))
+    }
+}
+
+/// Default floor of the tension-dependent models: 1e-6 in the channel's unit. The
+/// shipped model files set it to the sensor resolution instead.
+fn default_floor() -> f64 {
+    1e-6
+}
+
+/// A constant standard deviation: `e = std`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Constant {
+    /// Standard deviation (channel unit).
+    pub std: f64,
+}
+
+#[typetag::serde(name = "constant")]
+impl ErrorModel for Constant {
+    fn expected_error(&self, _aux: Option<f64>) -> Result<f64, ErrorModelError> {
+        Ok(self.std)
+    }
+    fn needs_aux(&self) -> bool {
+        false
+    }
+    fn validate(&self) -> Result<(), String> {
+        if self.std.is_finite() && self.std > 0.0 {
+            Ok(())
+        } else {
+            Err(format!("`constant` parameter `std` = {} must be positive and finite", self.std))
+        }
+    }
+}
+
+/// Linear in tension: `e = max(a + b tau, floor)`, with `b < 0` for an error that
+/// falls as the cable tightens (the tension-aware paper's Eq. 9). The floor keeps `e`
+/// positive where the line crosses zero at high tension (several of the paper's
+/// Table 1 lines do inside the tension range).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Linear {
+    /// Intercept (channel unit).
+    pub a: f64,
+    /// Slope (channel unit per N), normally negative.
+    pub b: f64,
+    /// Smallest error given (channel unit).
+    #[serde(default = "default_floor")]
+    pub floor: f64,
+}
+
+#[typetag::serde(name = "linear")]
+impl ErrorModel for Linear {
+    fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
+        let tau = tension(aux, "linear")?;
+        Ok((self.a + self.b * tau).max(self.floor))
+    }
+    fn validate(&self) -> Result<(), String> {
+        finite_params("linear", &[("a", self.a), ("b", self.b)])?;
+        positive_floor("linear", self.floor)
+    }
+}
+
+/// Inverse in tension: `e = c / tau + d` (the tension-aware paper's Eq. 10), floored.
+/// As `tau -> 0+` the weight `1/e^2` vanishes smoothly; `tau <= 0` is a slack cable
+/// and an error.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Inverse {
+    /// Coefficient of `1/tau` (channel unit times N), not negative.
+    pub c: f64,
+    /// Offset (channel unit).
+    pub d: f64,
+    /// Smallest error given (channel unit).
+    #[serde(default = "default_floor")]
+    pub floor: f64,
+}
+
+#[typetag::serde(name = "inverse")]
+impl ErrorModel for Inverse {
+    fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
+        let tau = tension(aux, "inverse")?;
+        if tau.is_nan() || tau <= 0.0 {
+            return Err(ErrorModelError::SlackCable { model: "inverse", tau });
+        }
+        // c / tau may overflow to +inf for a tiny tau: that is a zero weight, not NaN.
+        Ok((self.c / tau + self.d).max(self.floor))
+    }
+    fn validate(&self) -> Result<(), String> {
+        finite_params("inverse", &[("c", self.c), ("d", self.d)])?;
+        if self.c < 0.0 {
+            return Err(format!("`inverse` parameter `c` = {} must not be negative (the error must grow as tension falls)", self.c));
+        }
+        positive_floor("inverse", self.floor)
+    }
+}
+
+/// Polynomial in tension: `e = max(sum_k coefficients[k] tau^k, floor)`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Polynomial {
+    /// Coefficients, constant term first (channel unit per N^k).
+    pub coefficients: Vec<f64>,
+    /// Smallest error given (channel unit).
+    #[serde(default = "default_floor")]
+    pub floor: f64,
+}
+
+#[typetag::serde(name = "polynomial")]
+impl ErrorModel for Polynomial {
+    fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
+        let tau = tension(aux, "polynomial")?;
+        let e = self.coefficients.iter().rev().fold(0.0, |acc, c| acc * tau + c);
+        Ok(if e.is_nan() { self.floor } else { e.max(self.floor) })
+    }
+    fn validate(&self) -> Result<(), String> {
+        if self.coefficients.is_empty() {
+            return Err("`polynomial` needs at least one coefficient".into());
+        }
+        for (k, c) in self.coefficients.iter().enumerate() {
+            if !c.is_finite() {
+                return Err(format!("`polynomial` coefficient {k} = {c} is not finite"));
+            }
+        }
+        positive_floor("polynomial", self.floor)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inverse_weight_vanishes_at_zero_tension() {
+        let m = Inverse { c: 0.2068, d: 0.003, floor: 1e-6 };
+        for tau in [1.0, 1e-3, 1e-100, 1e-300, 5e-324] {
+            let (w, t) = m.weight_and_tolerance(Some(tau)).unwrap();
+            assert!(w.is_finite() && w >= 0.0 && !t.is_nan(), "tau = {tau}: w = {w}, T = {t}");
+        }
+        let (w, _) = m.weight_and_tolerance(Some(5e-324)).unwrap();
+        assert_eq!(w, 0.0);
+        assert!(matches!(m.expected_error(Some(0.0)), Err(ErrorModelError::SlackCable { .. })));
+        assert!(matches!(m.expected_error(Some(-3.0)), Err(ErrorModelError::SlackCable { .. })));
+    }
+
+    #[test]
+    fn linear_is_floored() {
+        let m = Linear { a: 0.007164, b: -5.4e-5, floor: 1e-3 };
+        assert!((m.expected_error(Some(10.0)).unwrap() - (0.007164 - 5.4e-4)).abs() < 1e-15);
+        assert_eq!(m.expected_error(Some(190.0)).unwrap(), 1e-3);
+        assert!(m.expected_error(None).is_err());
+    }
+
+    #[test]
+    fn polynomial_horner() {
+        let m = Polynomial { coefficients: vec![1.0, -0.01, 1e-4], floor: 1e-6 };
+        let tau = 30.0;
+        let e = m.expected_error(Some(tau)).unwrap();
+        assert!((e - (1.0 - 0.3 + 0.09)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn typetag_round_trip() {
+        let m: Box<dyn ErrorModel> = toml::from_str("type = \"inverse\"\nc = 0.2\nd = 0.003").unwrap();
+        assert!((m.expected_error(Some(2.0)).unwrap() - 0.103).abs() < 1e-12);
+        let bad: Result<Box<dyn ErrorModel>, _> = toml::from_str("type = \"quadratic\"\nc = 0.2");
+        assert!(bad.is_err());
+    }
+}

@@ -1,0 +1,384 @@
+//! The pose estimator: one weighted least-squares solve per sample, warm-started from
+//! the previous sample's estimate within a segment, segments in parallel.
+
+use crate::channel::{Builtin, ResidualKind};
+use crate::channel_set::ChannelSet;
+use crate::dataset::{Dataset, DatasetError};
+use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver, Status};
+use crate::EvalError;
+use nalgebra::Vector3;
+use rayon::prelude::*;
+use serde::Serialize;
+use sheave_model::{CableState, Pose, PoseVector, Robot, wrap_angle};
+use std::time::Instant;
+
+/// Built-in or user channel, with its residual kind, resolved once per estimator.
+#[derive(Clone, Copy, Debug)]
+struct Compiled {
+    builtin: Option<Builtin>,
+    kind: ResidualKind,
+}
+
+/// Column indices a channel reads.
+#[derive(Clone, Copy, Debug)]
+struct Columns {
+    measurement: usize,
+    aux: Option<usize>,
+}
+
+/// One sample's problem: measurements, weights and tolerances set before the solve,
+/// and the robot's channels. Holds only borrowed buffers: solving allocates nothing.
+pub struct SampleProblem<'a> {
+    robot: &'a Robot,
+    set: &'a ChannelSet,
+    compiled: &'a [Compiled],
+    /// Measurements `z_i`.
+    pub z: &'a [f64],
+    /// Weights `1/e_i^2`.
+    pub w: &'a [f64],
+    /// Tolerances `T_i`.
+    pub tol: &'a [f64],
+    cache: &'a mut [Option<(CableState, Vector3<f64>)>],
+}
+
+impl PoseProblem for SampleProblem<'_> {
+    #[inline]
+    fn evaluate<F: FnMut(Residual)>(&mut self, x: &PoseVector, mut sink: F) -> Result<(), EvalError> {
+        let mut ctx = crate::channel::EvalContext::new(self.robot, x, self.cache);
+        for (k, c) in self.compiled.iter().enumerate() {
+            let (h, row) = match c.builtin {
+                Some(b) => b.predict(&mut ctx)?,
+                None => self.set.specs[k].channel.predict(&mut ctx)?,
+            };
+            let mut r = h - self.z[k];
+            if c.kind == ResidualKind::Angle {
+                r = wrap_angle(r);
+            }
+            sink(Residual { value: r, weight: self.w[k], tolerance: self.tol[k], row });
+        }
+        Ok(())
+    }
+}
+
+/// Reusable buffers for one thread's solves.
+pub struct Workspace {
+    z: Vec<f64>,
+    w: Vec<f64>,
+    tol: Vec<f64>,
+    cache: Vec<Option<(CableState, Vector3<f64>)>>,
+}
+
+/// Where the first sample of a segment starts.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum InitialGuess {
+    /// The commanded pose `cmd_*` where the columns have values, the robot's home pose
+    /// for the coordinates that have none.
+    CommandOrHome,
+    /// A fixed pose.
+    Pose(Pose),
+}
+
+/// The estimate of one sample.
+#[derive(Clone, Copy, Debug)]
+pub struct SampleEstimate {
+    /// The solve's report (pose, status, iterations, costs).
+    pub report: SolveReport,
+    /// Wall time of the solve (ns).
+    pub time_ns: u64,
+    /// Position error against `gt_*` (m), when present.
+    pub position_error: Option<f64>,
+    /// Orientation error (rad): the angle of `R_gt^T R_est`, when `gt_*` is present.
+    pub orientation_error: Option<f64>,
+}
+
+/// Figures over a run, as `sheave estimate` prints them (SI units; times in us).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Summary {
+    /// Samples estimated.
+    pub samples: usize,
+    /// Fraction of samples whose solve converged.
+    pub converged: f64,
+    /// Mean position error (m), when ground truth was present.
+    pub pos_err_mean: Option<f64>,
+    /// Max position error (m).
+    pub pos_err_max: Option<f64>,
+    /// Mean orientation error (rad).
+    pub ori_err_mean: Option<f64>,
+    /// Max orientation error (rad).
+    pub ori_err_max: Option<f64>,
+    /// Mean iterations.
+    pub iter_mean: f64,
+    /// Max iterations.
+    pub iter_max: u32,
+    /// Mean solve time (us).
+    pub time_mean_us: f64,
+    /// Max solve time (us).
+    pub time_max_us: f64,
+}
+
+impl Summary {
+    /// Summarises per-sample estimates.
+    pub fn of(est: &[SampleEstimate]) -> Summary {
+        let n = est.len();
+        if n == 0 {
+            return Summary::default();
+        }
+        let nf = n as f64;
+        let mean_max = |f: &dyn Fn(&SampleEstimate) -> Option<f64>| {
+            let v: Vec<f64> = est.iter().filter_map(f).collect();
+            if v.len() == n {
+                (Some(v.iter().sum::<f64>() / nf), Some(v.iter().cloned().fold(0.0, f64::max)))
+            } else {
+                (None, None)
+            }
+        };
+        let (pm, px) = mean_max(&|e| e.position_error);
+        let (om, ox) = mean_max(&|e| e.orientation_error);
+        Summary {
+            samples: n,
+            converged: est.iter().filter(|e| e.report.status.converged()).count() as f64 / nf,
+            pos_err_mean: pm,
+            pos_err_max: px,
+            ori_err_mean: om,
+            ori_err_max: ox,
+            iter_mean: est.iter().map(|e| e.report.iterations as f64).sum::<f64>() / nf,
+            iter_max: est.iter().map(|e| e.report.iterations).max().unwrap_or(0),
+            time_mean_us: est.iter().map(|e| e.time_ns as f64).sum::<f64>() / nf / 1e3,
+            time_max_us: est.iter().map(|e| e.time_ns).max().unwrap_or(0) as f64 / 1e3,
+        }
+    }
+}
+
+/// Estimates platform poses from measurements.
+///
+/// ```
+/// use sheave_estimate::{Estimator, ChannelSet, ChannelSpec, channel::*, error_model::*};
+/// use sheave_model::{Pose, Robot};
+/// let robot = Robot::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/robocrane.toml")).unwrap();
+/// let specs = (1..=6).map(|c| ChannelSpec::new(CableLength { cable: c }, Constant { std: 1e-3 })).collect();
+/// let set = ChannelSet::new(specs, &robot).unwrap();
+/// let est = Estimator::new(robot.clone(), set);
+/// let truth = Pose::new(0.1, -0.05, 1.4, 0.02, -0.01, 0.05);
+/// let z = robot.cable_lengths(&truth).unwrap();
+/// // Tolerances T_i far below the noise-free residuals, so criterion 4 does not stop early.
+/// let report = est.solve_one(&z, &[1e6; 6], &[1e-9; 6], &robot.home.to_vector());
+/// assert!(report.status.converged());
+/// assert!((Pose::from_vector(&report.pose).position - truth.position).norm() < 1e-6);
+/// ```
+#[derive(Debug)]
+pub struct Estimator<S: Solver = AnySolver> {
+    robot: Robot,
+    set: ChannelSet,
+    compiled: Vec<Compiled>,
+    solver: S,
+    /// Start of each segment.
+    pub initial: InitialGuess,
+}
+
+impl Estimator<AnySolver> {
+    /// An estimator with Gauss-Newton and the paper's termination criteria.
+    pub fn new(robot: Robot, set: ChannelSet) -> Self {
+        Estimator::with_solver(robot, set, AnySolver::GaussNewton(GaussNewton::default()))
+    }
+}
+
+impl<S: Solver> Estimator<S> {
+    /// An estimator with the given solver.
+    pub fn with_solver(robot: Robot, set: ChannelSet, solver: S) -> Self {
+        let compiled = set
+            .specs
+            .iter()
+            .map(|s| Compiled { builtin: s.channel.builtin(&robot), kind: s.channel.residual_kind() })
+            .collect();
+        Estimator { robot, set, compiled, solver, initial: InitialGuess::CommandOrHome }
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The fused channels.
+    pub fn channels(&self) -> &ChannelSet {
+        &self.set
+    }
+
+    /// The solver.
+    pub fn solver(&self) -> &S {
+        &self.solver
+    }
+
+    /// Buffers for [`Estimator::solve_in`]; allocate once, reuse for every solve.
+    pub fn workspace(&self) -> Workspace {
+        let m = self.set.specs.len();
+        Workspace { z: vec![0.0; m], w: vec![0.0; m], tol: vec![0.0; m], cache: vec![None; self.robot.cable_count()] }
+    }
+
+    /// Solves one sample given its measurements, weights and tolerances, in
+    /// residual order (allocates the workspace; see [`Estimator::solve_in`]).
+    pub fn solve_one(&self, z: &[f64], w: &[f64], tol: &[f64], x0: &PoseVector) -> SolveReport {
+        let mut ws = self.workspace();
+        ws.z.copy_from_slice(z);
+        ws.w.copy_from_slice(w);
+        ws.tol.copy_from_slice(tol);
+        self.solve_in(&mut ws, x0)
+    }
+
+    /// Solves with the measurements already in the workspace (set them with
+    /// [`Workspace::set`]). Allocation-free.
+    #[inline]
+    pub fn solve_in(&self, ws: &mut Workspace, x0: &PoseVector) -> SolveReport {
+        let mut p = SampleProblem {
+            robot: &self.robot,
+            set: &self.set,
+            compiled: &self.compiled,
+            z: &ws.z,
+            w: &ws.w,
+            tol: &ws.tol,
+            cache: &mut ws.cache,
+        };
+        self.solver.solve(&mut p, x0)
+    }
+
+    fn columns(&self, data: &Dataset) -> Result<Vec<Columns>, DatasetError> {
+        self.set
+            .specs
+            .iter()
+            .map(|s| {
+                let mcol = s.channel.measurement_column();
+                let label = format!("channel `{}`", s.channel.label());
+                let measurement = data.column(&mcol).ok_or_else(|| data.missing_column(&mcol, &label))?;
+                let aux = if s.error.needs_aux() {
+                    let a = s.channel.aux_column().unwrap_or_default();
+                    Some(data.column(&a).ok_or_else(|| data.missing_column(&a, &format!("the error model of {label}")))?)
+                } else {
+                    None
+                };
+                Ok(Columns { measurement, aux })
+            })
+            .collect()
+    }
+
+    /// Fills the workspace from dataset row `row`: measurement, weight, tolerance.
+    fn load_row(&self, data: &Dataset, row: usize, cols: &[Columns], ws: &mut Workspace) -> Result<(), DatasetError> {
+        for (k, (c, s)) in cols.iter().zip(&self.set.specs).enumerate() {
+            let z = data.value(row, c.measurement);
+            if z.is_nan() {
+                return Err(data.error_at(row, Some(c.measurement), format!("the cell is empty, but channel `{}` needs it", s.channel.label()), "fill the cell, or drop the channel from the error-model file"));
+            }
+            let aux = match c.aux {
+                Some(a) => {
+                    let v = data.value(row, a);
+                    if v.is_nan() {
+                        return Err(data.error_at(row, Some(a), format!("the tension is empty, but the error model of `{}` needs it", s.channel.label()), "fill the cell, or use a constant error model"));
+                    }
+                    Some(v)
+                }
+                None => None,
+            };
+            let (w, t) = s.error.weight_and_tolerance(aux).map_err(|e| {
+                data.error_at(row, c.aux.or(Some(c.measurement)), format!("channel `{}`: {e}", s.channel.label()), "drop slack-cable samples, or use a linear or constant error model that is defined at zero tension")
+            })?;
+            ws.z[k] = z;
+            ws.w[k] = w;
+            ws.tol[k] = t;
+        }
+        Ok(())
+    }
+
+    fn initial_pose(&self, data: &Dataset, row: usize) -> PoseVector {
+        match self.initial {
+            InitialGuess::Pose(p) => p.to_vector(),
+            InitialGuess::CommandOrHome => {
+                let mut x = self.robot.home.to_vector();
+                for (k, n) in ["x", "y", "z", "roll", "pitch", "yaw"].iter().enumerate() {
+                    if let Some(c) = data.column(&format!("cmd_{n}")) {
+                        let v = data.value(row, c);
+                        if v.is_finite() {
+                            x[k] = v;
+                        }
+                    }
+                }
+                x
+            }
+        }
+    }
+
+    /// Estimates every sample of a dataset.
+    pub fn estimate(&self, data: &Dataset) -> Result<Vec<SampleEstimate>, DatasetError> {
+        self.estimate_with_progress(data, &|_| {})
+    }
+
+    /// As [`Estimator::estimate`], calling `progress(k)` after every `k` samples done.
+    pub fn estimate_with_progress(&self, data: &Dataset, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<SampleEstimate>, DatasetError> {
+        let cols = self.columns(data)?;
+        let gt = data.pose_columns("gt_");
+        let segments = data.segments();
+        let parts: Vec<Result<Vec<SampleEstimate>, DatasetError>> = segments
+            .par_iter()
+            .map(|seg| {
+                let mut ws = self.workspace();
+                let mut out = Vec::with_capacity(seg.len());
+                let mut x = self.initial_pose(data, seg.start);
+                for row in seg.clone() {
+                    self.load_row(data, row, &cols, &mut ws)?;
+                    let t0 = Instant::now();
+                    let report = self.solve_in(&mut ws, &x);
+                    let time_ns = t0.elapsed().as_nanos() as u64;
+                    // Warm start from the last good estimate; a failed solve does not
+                    // poison the next sample.
+                    if report.status.converged() {
+                        x = report.pose;
+                    }
+                    let (pe, oe) = match gt {
+                        Some(g) => {
+                            let gv = PoseVector::from_fn(|k, _| data.value(row, g[k]));
+                            if gv.iter().all(|v| v.is_finite()) {
+                                let (a, b) = (Pose::from_vector(&report.pose), Pose::from_vector(&gv));
+                                (Some(a.position_error(&b)), Some(a.orientation_error(&b)))
+                            } else {
+                                (None, None)
+                            }
+                        }
+                        None => (None, None),
+                    };
+                    out.push(SampleEstimate { report, time_ns, position_error: pe, orientation_error: oe });
+                    if out.len() % 256 == 0 {
+                        progress(256);
+                    }
+                }
+                progress((out.len() % 256) as u64);
+                Ok(out)
+            })
+            .collect();
+        let mut all = Vec::with_capacity(data.len());
+        for p in parts {
+            all.extend(p?);
+        }
+        Ok(all)
+    }
+}
+
+impl Workspace {
+    /// Sets measurement, weight and tolerance of residual `k`.
+    pub fn set(&mut self, k: usize, z: f64, w: f64, tol: f64) {
+        self.z[k] = z;
+        self.w[k] = w;
+        self.tol[k] = tol;
+    }
+
+    /// Number of residuals.
+    pub fn len(&self) -> usize {
+        self.z.len()
+    }
+
+    /// `true` with no residuals.
+    pub fn is_empty(&self) -> bool {
+        self.z.is_empty()
+    }
+}
+
+/// `true` when a status counts as a failure that the CLI should report.
+pub fn failed(status: Status) -> bool {
+    !status.converged()
+}

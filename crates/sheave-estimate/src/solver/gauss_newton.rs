@@ -1,0 +1,58 @@
+//! Gauss-Newton: `zeta_{k+1} = zeta_k - (J^T W J)^-1 J^T W r` (the tension-aware
+//! paper's Eq. 7, with `W = diag(1/e_i^2)`).
+
+use super::*;
+
+/// Gauss-Newton with the paper's termination criteria.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct GaussNewton {
+    /// Stopping rules.
+    pub termination: Termination,
+    /// Compute `(J^T W J)^-1` and its rank at the end.
+    pub covariance: bool,
+}
+
+impl Solver for GaussNewton {
+    fn solve<P: PoseProblem>(&self, problem: &mut P, x0: &PoseVector) -> SolveReport {
+        let t = &self.termination;
+        let mut x = *x0;
+        let mut dx = Vector6::zeros();
+        let mut evaluations = 1;
+        let mut n = match Normal::at(problem, &x) {
+            Ok(n) => n,
+            Err(_) => return report(&x, Status::GeometryUndefined, 0, 1, f64::NAN, None, &dx, false),
+        };
+        let initial_cost = n.cost;
+        let mut iterations = 0;
+        let status = loop {
+            if !n.finite {
+                break Status::NonFinite;
+            }
+            if t.residual_tolerance && n.within_tolerance {
+                break Status::ResidualsWithinTolerance;
+            }
+            if gradient_small(t, &n) {
+                break Status::GradientSmall;
+            }
+            if iterations >= t.max_iterations {
+                break Status::IterationLimit;
+            }
+            let Some(chol) = n.h.cholesky() else { break Status::RankDeficient };
+            dx = -chol.solve(&n.g);
+            x += dx;
+            iterations += 1;
+            evaluations += 1;
+            n = match Normal::at(problem, &x) {
+                Ok(n) => n,
+                Err(_) => {
+                    return report(&x, Status::GeometryUndefined, iterations, evaluations, initial_cost, None, &dx, false);
+                }
+            };
+            if n.finite && step_small(t, &dx) {
+                break Status::StepSmall;
+            }
+        };
+        report(&x, status, iterations, evaluations, initial_cost, Some(&n), &dx, self.covariance)
+    }
+}

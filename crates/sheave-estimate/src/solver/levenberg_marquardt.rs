@@ -1,0 +1,97 @@
+//! Levenberg-Marquardt: the damped step `(H + lambda diag(H)) dx = -g`, accepted when
+//! it lowers the cost, with Nielsen's update of `lambda`.
+
+use super::*;
+
+/// Levenberg-Marquardt with the same termination criteria as Gauss-Newton.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LevenbergMarquardt {
+    /// Stopping rules; every trial step counts as an iteration.
+    pub termination: Termination,
+    /// Initial damping relative to the largest diagonal entry of `J^T W J`.
+    pub initial_damping: f64,
+    /// Compute `(J^T W J)^-1` and its rank at the end.
+    pub covariance: bool,
+}
+
+impl Default for LevenbergMarquardt {
+    fn default() -> Self {
+        LevenbergMarquardt { termination: Termination::default(), initial_damping: 1e-4, covariance: false }
+    }
+}
+
+impl Solver for LevenbergMarquardt {
+    fn solve<P: PoseProblem>(&self, problem: &mut P, x0: &PoseVector) -> SolveReport {
+        let t = &self.termination;
+        let mut x = *x0;
+        let mut dx = Vector6::zeros();
+        let mut evaluations = 1;
+        let mut n = match Normal::at(problem, &x) {
+            Ok(n) => n,
+            Err(_) => return report(&x, Status::GeometryUndefined, 0, 1, f64::NAN, None, &dx, false),
+        };
+        let initial_cost = n.cost;
+        let mut iterations = 0;
+        let max_diag = (0..6).map(|k| n.h[(k, k)]).fold(0.0_f64, f64::max);
+        let mut lambda = self.initial_damping * max_diag.max(f64::MIN_POSITIVE);
+        let mut nu = 2.0;
+        let status = loop {
+            if !n.finite {
+                break Status::NonFinite;
+            }
+            if t.residual_tolerance && n.within_tolerance {
+                break Status::ResidualsWithinTolerance;
+            }
+            if gradient_small(t, &n) {
+                break Status::GradientSmall;
+            }
+            if iterations >= t.max_iterations {
+                break Status::IterationLimit;
+            }
+            let mut a = n.h;
+            for k in 0..6 {
+                // Marquardt's scaling, with a floor so a zero column still damps.
+                a[(k, k)] += lambda * n.h[(k, k)].max(1e-12 * max_diag.max(1.0));
+            }
+            let Some(chol) = a.cholesky() else { break Status::RankDeficient };
+            let step = -chol.solve(&n.g);
+            let trial_x = x + step;
+            iterations += 1;
+            evaluations += 1;
+            let trial = Normal::at(problem, &trial_x);
+            let accepted = match &trial {
+                Ok(m) if m.finite && m.cost <= n.cost => {
+                    // Gain ratio against the model decrease.
+                    let predicted = -(step.dot(&n.g) + 0.5 * step.dot(&(n.h * step)));
+                    let rho = if predicted > 0.0 { (n.cost - m.cost) / predicted } else { 1.0 };
+                    lambda *= (1.0_f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                    nu = 2.0;
+                    true
+                }
+                _ => false,
+            };
+            if accepted {
+                x = trial_x;
+                dx = step;
+                n = trial.expect("accepted");
+                if step_small(t, &dx) {
+                    break Status::StepSmall;
+                }
+            } else {
+                if step_small(t, &step) {
+                    // The damped step is negligible and still does not descend: the
+                    // start is (numerically) a minimum.
+                    dx = step;
+                    break Status::StepSmall;
+                }
+                lambda *= nu;
+                nu *= 2.0;
+                if !lambda.is_finite() {
+                    break Status::NoDescent;
+                }
+            }
+        };
+        report(&x, status, iterations, evaluations, initial_cost, Some(&n), &dx, self.covariance)
+    }
+}
