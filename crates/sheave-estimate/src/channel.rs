@@ -55,7 +55,12 @@ impl<'a> EvalContext<'a> {
         cache: &'a mut [Option<(CableState, Vector3<f64>)>],
     ) -> Self {
         cache.iter_mut().for_each(|c| *c = None);
-        EvalContext { robot, frame: PoseFrame::new(x), x: *x, cache }
+        EvalContext {
+            robot,
+            frame: PoseFrame::new(x),
+            x: *x,
+            cache,
+        }
     }
 
     /// The robot.
@@ -117,11 +122,17 @@ impl Builtin {
             Builtin::SwivelAngle(c) => {
                 let (s, o) = ctx.cable(c)?;
                 // Validation guarantees a pulley anchor, so the angle exists.
-                Ok((s.swivel_angle.unwrap_or(0.0), ctx.row(&s.swivel_gradient, &o)))
+                Ok((
+                    s.swivel_angle.unwrap_or(0.0),
+                    ctx.row(&s.swivel_gradient, &o),
+                ))
             }
             Builtin::Laser(c, offset) => {
                 let (s, o) = ctx.cable(c)?;
-                Ok((s.straight_length - offset, ctx.row(&s.straight_gradient, &o)))
+                Ok((
+                    s.straight_length - offset,
+                    ctx.row(&s.straight_gradient, &o),
+                ))
             }
             Builtin::Ahrs(axis) => {
                 let mut row = [0.0; 6];
@@ -200,8 +211,14 @@ impl Channel for CableLength {
     }
     fn check(&self, robot: &Robot) -> Result<(), String> {
         check_cable(robot, self.cable, "cable_length")?;
-        if robot.cable(self.cable).is_some_and(|c| c.sensors.encoder.is_none()) {
-            return Err(format!("cable {} has no [cable.encoder] in the robot file", self.cable));
+        if robot
+            .cable(self.cable)
+            .is_some_and(|c| c.sensors.encoder.is_none())
+        {
+            return Err(format!(
+                "cable {} has no [cable.encoder] in the robot file",
+                self.cable
+            ));
         }
         Ok(())
     }
@@ -239,7 +256,10 @@ impl Channel for SwivelAngle {
         check_cable(robot, self.cable, "swivel_angle")?;
         let c = robot.cable(self.cable).expect("checked");
         if c.sensors.swivel_encoder.is_none() {
-            return Err(format!("cable {} has no [cable.swivel_encoder] in the robot file (a point anchor has none)", self.cable));
+            return Err(format!(
+                "cable {} has no [cable.swivel_encoder] in the robot file (a point anchor has none)",
+                self.cable
+            ));
         }
         Ok(())
     }
@@ -269,7 +289,12 @@ pub struct LaserLength {
 impl LaserLength {
     fn resolved_offset(&self, robot: &Robot) -> f64 {
         self.offset
-            .or_else(|| robot.cable(self.cable).and_then(|c| c.sensors.laser.as_ref()).map(|l| l.offset))
+            .or_else(|| {
+                robot
+                    .cable(self.cable)
+                    .and_then(|c| c.sensors.laser.as_ref())
+                    .map(|l| l.offset)
+            })
             .unwrap_or(0.0)
     }
 }
@@ -287,8 +312,15 @@ impl Channel for LaserLength {
     }
     fn check(&self, robot: &Robot) -> Result<(), String> {
         check_cable(robot, self.cable, "laser_length")?;
-        if self.offset.is_none() && robot.cable(self.cable).is_some_and(|c| c.sensors.laser.is_none()) {
-            return Err(format!("cable {} has no [cable.laser] in the robot file and the channel gives no offset", self.cable));
+        if self.offset.is_none()
+            && robot
+                .cable(self.cable)
+                .is_some_and(|c| c.sensors.laser.is_none())
+        {
+            return Err(format!(
+                "cable {} has no [cable.laser] in the robot file and the channel gives no offset",
+                self.cable
+            ));
         }
         Ok(())
     }
@@ -335,6 +367,24 @@ macro_rules! ahrs_channel {
     };
 }
 
-ahrs_channel!(AhrsRoll, "ahrs_roll", "roll", 0, "AHRS roll (column `roll`): the platform's roll angle.");
-ahrs_channel!(AhrsPitch, "ahrs_pitch", "pitch", 1, "AHRS pitch (column `pitch`): the platform's pitch angle.");
-ahrs_channel!(AhrsYaw, "ahrs_yaw", "yaw", 2, "AHRS yaw (column `yaw`): the platform's yaw angle.");
+ahrs_channel!(
+    AhrsRoll,
+    "ahrs_roll",
+    "roll",
+    0,
+    "AHRS roll (column `roll`): the platform's roll angle."
+);
+ahrs_channel!(
+    AhrsPitch,
+    "ahrs_pitch",
+    "pitch",
+    1,
+    "AHRS pitch (column `pitch`): the platform's pitch angle."
+);
+ahrs_channel!(
+    AhrsYaw,
+    "ahrs_yaw",
+    "yaw",
+    2,
+    "AHRS yaw (column `yaw`): the platform's yaw angle."
+);

@@ -28,7 +28,10 @@ pub struct ChannelSpec {
 impl ChannelSpec {
     /// A channel with its error model.
     pub fn new(channel: impl Channel + 'static, error: impl ErrorModel + 'static) -> Self {
-        ChannelSpec { channel: Box::new(channel), error: Box::new(error) }
+        ChannelSpec {
+            channel: Box::new(channel),
+            error: Box::new(error),
+        }
     }
 }
 
@@ -62,7 +65,10 @@ struct RawSpec {
 impl ChannelSet {
     /// Checks `specs` against `robot`.
     pub fn new(specs: Vec<ChannelSpec>, robot: &Robot) -> Result<ChannelSet, String> {
-        let set = ChannelSet { specs, source: "code".into() };
+        let set = ChannelSet {
+            specs,
+            source: "code".into(),
+        };
         for (k, s) in set.specs.iter().enumerate() {
             set.check_one(k, s, robot)?;
         }
@@ -77,10 +83,14 @@ impl ChannelSet {
         s.error.validate()?;
         let label = s.channel.label();
         if self.specs[..k].iter().any(|o| o.channel.label() == label) {
-            return Err(format!("channel `{label}` is listed twice; list each channel once"));
+            return Err(format!(
+                "channel `{label}` is listed twice; list each channel once"
+            ));
         }
         if s.error.needs_aux() && s.channel.aux_column().is_none() {
-            return Err(format!("channel `{label}` has no tension signal, but its error model needs one; use a `constant` model"));
+            return Err(format!(
+                "channel `{label}` has no tension signal, but its error model needs one; use a `constant` model"
+            ));
         }
         Ok(())
     }
@@ -101,18 +111,41 @@ impl ChannelSet {
     }
 
     /// Parses an error-model file; `file` names it in errors.
-    pub fn from_toml_str(text: &str, file: &str, robot: &Robot) -> Result<ChannelSet, DescriptionError> {
+    pub fn from_toml_str(
+        text: &str,
+        file: &str,
+        robot: &Robot,
+    ) -> Result<ChannelSet, DescriptionError> {
         let raw: ModelFile = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
         let at = |span: std::ops::Range<usize>, key: String, message: String, hint: &str| {
             let (line, column) = line_column(text, span.start);
-            DescriptionError { file: file.to_string(), line, column, key, message, hint: hint.to_string() }
+            DescriptionError {
+                file: file.to_string(),
+                line,
+                column,
+                key,
+                message,
+                hint: hint.to_string(),
+            }
         };
         if let Some(r) = &raw.robot {
             if r.get_ref() != &robot.name {
-                return Err(at(r.span(), "robot".into(), format!("the file is for robot `{}`, but the robot given is `{}`", r.get_ref(), robot.name), "pass the matching robot file, or change `robot`"));
+                return Err(at(
+                    r.span(),
+                    "robot".into(),
+                    format!(
+                        "the file is for robot `{}`, but the robot given is `{}`",
+                        r.get_ref(),
+                        robot.name
+                    ),
+                    "pass the matching robot file, or change `robot`",
+                ));
             }
         }
-        let mut set = ChannelSet { specs: Vec::new(), source: file.to_string() };
+        let mut set = ChannelSet {
+            specs: Vec::new(),
+            source: file.to_string(),
+        };
         for (k, spec) in raw.channel.into_iter().enumerate() {
             let key = format!("channel[{}]", k + 1);
             let channel: Box<dyn Channel> = spec.measure.get_ref().clone().try_into().map_err(|e: toml::de::Error| {
@@ -125,12 +158,21 @@ impl ChannelSet {
             set.specs.push(s);
             let last = set.specs.len() - 1;
             if let Err(m) = set.check_one(last, &set.specs[last], robot) {
-                let span = if m.contains("error model") || m.starts_with('`') { spec.error.span() } else { spec.measure.span() };
+                let span = if m.contains("error model") || m.starts_with('`') {
+                    spec.error.span()
+                } else {
+                    spec.measure.span()
+                };
                 return Err(at(span, key, m, "correct this channel entry"));
             }
         }
         if set.specs.is_empty() {
-            return Err(at(0..0, "channel".into(), "no channels".into(), "add [[channel]] entries"));
+            return Err(at(
+                0..0,
+                "channel".into(),
+                "no channels".into(),
+                "add [[channel]] entries",
+            ));
         }
         Ok(set)
     }

@@ -77,23 +77,48 @@ impl Dataset {
             message,
             hint: hint.to_string(),
         };
-        let mut rdr = csv::ReaderBuilder::new().has_headers(true).trim(csv::Trim::All).from_reader(text.as_bytes());
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
         let headers = rdr
             .headers()
-            .map_err(|e| err(1, None, format!("cannot read the header row: {e}"), "the first line must name the columns, comma-separated"))?
+            .map_err(|e| {
+                err(
+                    1,
+                    None,
+                    format!("cannot read the header row: {e}"),
+                    "the first line must name the columns, comma-separated",
+                )
+            })?
             .clone();
         let columns: Vec<String> = headers.iter().map(str::to_string).collect();
         let mut index = HashMap::new();
         for (k, c) in columns.iter().enumerate() {
             if c.is_empty() {
-                return Err(err(1, None, format!("header column {} is empty", k + 1), "name every column"));
+                return Err(err(
+                    1,
+                    None,
+                    format!("header column {} is empty", k + 1),
+                    "name every column",
+                ));
             }
             if index.insert(c.clone(), k).is_some() {
-                return Err(err(1, Some(c), "the column appears twice in the header".into(), "keep one column of each name"));
+                return Err(err(
+                    1,
+                    Some(c),
+                    "the column appears twice in the header".into(),
+                    "keep one column of each name",
+                ));
             }
         }
         let Some(&t_col) = index.get("t") else {
-            return Err(err(1, Some("t"), "the required time column is missing".into(), "add a `t` column of time stamps in seconds"));
+            return Err(err(
+                1,
+                Some("t"),
+                "the required time column is missing".into(),
+                "add a `t` column of time stamps in seconds",
+            ));
         };
         let mut data = Vec::new();
         let mut lines = Vec::new();
@@ -101,7 +126,12 @@ impl Dataset {
         for rec in rdr.records() {
             let rec = rec.map_err(|e| {
                 let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-                err(line, None, format!("malformed CSV row: {e}"), "give every row as many cells as the header has columns")
+                err(
+                    line,
+                    None,
+                    format!("malformed CSV row: {e}"),
+                    "give every row as many cells as the header has columns",
+                )
             })?;
             let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
             for (k, cell) in rec.iter().enumerate() {
@@ -110,23 +140,53 @@ impl Dataset {
                 } else {
                     match cell.parse::<f64>() {
                         Ok(v) if v.is_finite() => v,
-                        Ok(_) => return Err(err(line, Some(&columns[k]), format!("`{cell}` is not a finite number"), "give a finite number in SI units, or leave the cell empty if the value is missing")),
-                        Err(_) => return Err(err(line, Some(&columns[k]), format!("`{cell}` is not a number"), "give a number in SI units, or leave the cell empty if the value is missing")),
+                        Ok(_) => {
+                            return Err(err(
+                                line,
+                                Some(&columns[k]),
+                                format!("`{cell}` is not a finite number"),
+                                "give a finite number in SI units, or leave the cell empty if the value is missing",
+                            ));
+                        }
+                        Err(_) => {
+                            return Err(err(
+                                line,
+                                Some(&columns[k]),
+                                format!("`{cell}` is not a number"),
+                                "give a number in SI units, or leave the cell empty if the value is missing",
+                            ));
+                        }
                     }
                 };
                 data.push(v);
             }
             let t = data[data.len() - columns.len() + t_col];
             if t.is_nan() {
-                return Err(err(line, Some("t"), "the time stamp is empty".into(), "give every row a time stamp"));
+                return Err(err(
+                    line,
+                    Some("t"),
+                    "the time stamp is empty".into(),
+                    "give every row a time stamp",
+                ));
             }
             if t < last_t {
-                return Err(err(line, Some("t"), format!("time goes backwards ({t} s after {last_t} s)"), "sort the rows by time, or split runs with a `segment` column and increasing t within the file"));
+                return Err(err(
+                    line,
+                    Some("t"),
+                    format!("time goes backwards ({t} s after {last_t} s)"),
+                    "sort the rows by time, or split runs with a `segment` column and increasing t within the file",
+                ));
             }
             last_t = t;
             lines.push(line);
         }
-        Ok(Dataset { source: file.to_string(), columns, index, data, lines })
+        Ok(Dataset {
+            source: file.to_string(),
+            columns,
+            index,
+            data,
+            lines,
+        })
     }
 
     /// Where the data came from.
@@ -171,7 +231,13 @@ impl Dataset {
     }
 
     /// An error about (row, column), located in the file.
-    pub fn error_at(&self, row: usize, col: Option<usize>, message: String, hint: &str) -> DatasetError {
+    pub fn error_at(
+        &self,
+        row: usize,
+        col: Option<usize>,
+        message: String,
+        hint: &str,
+    ) -> DatasetError {
         DatasetError {
             file: self.source.clone(),
             line: self.lines.get(row).copied().unwrap_or(0),
@@ -188,7 +254,9 @@ impl Dataset {
             line: 1,
             column: Some(name.to_string()),
             message: format!("the column is missing, and {needed_by} needs it"),
-            hint: format!("add a `{name}` column (conventions.md lists the dataset columns), or remove what needs it"),
+            hint: format!(
+                "add a `{name}` column (conventions.md lists the dataset columns), or remove what needs it"
+            ),
         }
     }
 
@@ -206,7 +274,11 @@ impl Dataset {
     /// `segment` column), as row ranges.
     pub fn segments(&self) -> Vec<std::ops::Range<usize>> {
         let Some(c) = self.column("segment") else {
-            return if self.is_empty() { vec![] } else { vec![0..self.len()] };
+            return if self.is_empty() {
+                vec![]
+            } else {
+                vec![0..self.len()]
+            };
         };
         let mut out = Vec::new();
         let mut start = 0;
@@ -230,14 +302,19 @@ mod tests {
 
     #[test]
     fn reads_and_locates_errors() {
-        let d = Dataset::from_csv_str("t,l_1,segment\n0,1.5,0\n0.1,,0\n0.2,1.6,1\n", "d.csv").unwrap();
+        let d =
+            Dataset::from_csv_str("t,l_1,segment\n0,1.5,0\n0.1,,0\n0.2,1.6,1\n", "d.csv").unwrap();
         assert_eq!(d.len(), 3);
         assert!(d.value(1, 1).is_nan());
         assert_eq!(d.segments(), vec![0..2, 2..3]);
         let e = Dataset::from_csv_str("t,l_1\n0,1.5\n0.1,abc\n", "d.csv").unwrap_err();
         assert_eq!(e.line, 3);
         assert_eq!(e.column.as_deref(), Some("l_1"));
-        assert!(e.to_string().starts_with("d.csv:3 (row 2), column `l_1`: `abc` is not a number"), "{e}");
+        assert!(
+            e.to_string()
+                .starts_with("d.csv:3 (row 2), column `l_1`: `abc` is not a number"),
+            "{e}"
+        );
         let e = Dataset::from_csv_str("t,l_1\n0,NaN\n", "d.csv").unwrap_err();
         assert!(e.message.contains("not a finite number"));
         let e = Dataset::from_csv_str("time,l_1\n0,1\n", "d.csv").unwrap_err();

@@ -19,7 +19,9 @@ pub enum ErrorModelError {
         model: &'static str,
     },
     /// The tension is zero or negative where the model is undefined (slack cable).
-    #[error("slack cable: tension {tau} N <= 0, where the `{model}` error model c/tau + d is undefined")]
+    #[error(
+        "slack cable: tension {tau} N <= 0, where the `{model}` error model c/tau + d is undefined"
+    )]
     SlackCable {
         /// Model type name.
         model: &'static str,
@@ -27,7 +29,9 @@ pub enum ErrorModelError {
         tau: f64,
     },
     /// The model evaluated to a non-positive or non-finite error.
-    #[error("the `{model}` error model gives e = {e} at tau = {tau} N; e must be positive and finite")]
+    #[error(
+        "the `{model}` error model gives e = {e} at tau = {tau} N; e must be positive and finite"
+    )]
     NotPositive {
         /// Model type name.
         model: &'static str,
@@ -78,7 +82,9 @@ fn tension(aux: Option<f64>, model: &'static str) -> Result<f64, ErrorModelError
 fn finite_params(name: &str, params: &[(&str, f64)]) -> Result<(), String> {
     for (k, v) in params {
         if !v.is_finite() {
-            return Err(format!("`{name}` parameter `{k}` = {v} is not finite; give a finite number in SI units"));
+            return Err(format!(
+                "`{name}` parameter `{k}` = {v} is not finite; give a finite number in SI units"
+            ));
         }
     }
     Ok(())
@@ -88,7 +94,9 @@ fn positive_floor(name: &str, floor: f64) -> Result<(), String> {
     if floor.is_finite() && floor > 0.0 {
         Ok(())
     } else {
-        Err(format!("`{name}` parameter `floor` = {floor} must be positive (the smallest error the model may give, e.g. the sensor resolution)"))
+        Err(format!(
+            "`{name}` parameter `floor` = {floor} must be positive (the smallest error the model may give, e.g. the sensor resolution)"
+        ))
     }
 }
 
@@ -118,7 +126,10 @@ impl ErrorModel for Constant {
         if self.std.is_finite() && self.std > 0.0 {
             Ok(())
         } else {
-            Err(format!("`constant` parameter `std` = {} must be positive and finite", self.std))
+            Err(format!(
+                "`constant` parameter `std` = {} must be positive and finite",
+                self.std
+            ))
         }
     }
 }
@@ -171,7 +182,10 @@ impl ErrorModel for Inverse {
     fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
         let tau = tension(aux, "inverse")?;
         if tau.is_nan() || tau <= 0.0 {
-            return Err(ErrorModelError::SlackCable { model: "inverse", tau });
+            return Err(ErrorModelError::SlackCable {
+                model: "inverse",
+                tau,
+            });
         }
         // c / tau may overflow to +inf for a tiny tau: that is a zero weight, not NaN.
         Ok((self.c / tau + self.d).max(self.floor))
@@ -179,7 +193,10 @@ impl ErrorModel for Inverse {
     fn validate(&self) -> Result<(), String> {
         finite_params("inverse", &[("c", self.c), ("d", self.d)])?;
         if self.c < 0.0 {
-            return Err(format!("`inverse` parameter `c` = {} must not be negative (the error must grow as tension falls)", self.c));
+            return Err(format!(
+                "`inverse` parameter `c` = {} must not be negative (the error must grow as tension falls)",
+                self.c
+            ));
         }
         positive_floor("inverse", self.floor)
     }
@@ -200,8 +217,16 @@ pub struct Polynomial {
 impl ErrorModel for Polynomial {
     fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
         let tau = tension(aux, "polynomial")?;
-        let e = self.coefficients.iter().rev().fold(0.0, |acc, c| acc * tau + c);
-        Ok(if e.is_nan() { self.floor } else { e.max(self.floor) })
+        let e = self
+            .coefficients
+            .iter()
+            .rev()
+            .fold(0.0, |acc, c| acc * tau + c);
+        Ok(if e.is_nan() {
+            self.floor
+        } else {
+            e.max(self.floor)
+        })
     }
     fn validate(&self) -> Result<(), String> {
         if self.coefficients.is_empty() {
@@ -222,20 +247,37 @@ mod tests {
 
     #[test]
     fn inverse_weight_vanishes_at_zero_tension() {
-        let m = Inverse { c: 0.2068, d: 0.003, floor: 1e-6 };
+        let m = Inverse {
+            c: 0.2068,
+            d: 0.003,
+            floor: 1e-6,
+        };
         for tau in [1.0, 1e-3, 1e-100, 1e-300, 5e-324] {
             let (w, t) = m.weight_and_tolerance(Some(tau)).unwrap();
-            assert!(w.is_finite() && w >= 0.0 && !t.is_nan(), "tau = {tau}: w = {w}, T = {t}");
+            assert!(
+                w.is_finite() && w >= 0.0 && !t.is_nan(),
+                "tau = {tau}: w = {w}, T = {t}"
+            );
         }
         let (w, _) = m.weight_and_tolerance(Some(5e-324)).unwrap();
         assert_eq!(w, 0.0);
-        assert!(matches!(m.expected_error(Some(0.0)), Err(ErrorModelError::SlackCable { .. })));
-        assert!(matches!(m.expected_error(Some(-3.0)), Err(ErrorModelError::SlackCable { .. })));
+        assert!(matches!(
+            m.expected_error(Some(0.0)),
+            Err(ErrorModelError::SlackCable { .. })
+        ));
+        assert!(matches!(
+            m.expected_error(Some(-3.0)),
+            Err(ErrorModelError::SlackCable { .. })
+        ));
     }
 
     #[test]
     fn linear_is_floored() {
-        let m = Linear { a: 0.007164, b: -5.4e-5, floor: 1e-3 };
+        let m = Linear {
+            a: 0.007164,
+            b: -5.4e-5,
+            floor: 1e-3,
+        };
         assert!((m.expected_error(Some(10.0)).unwrap() - (0.007164 - 5.4e-4)).abs() < 1e-15);
         assert_eq!(m.expected_error(Some(190.0)).unwrap(), 1e-3);
         assert!(m.expected_error(None).is_err());
@@ -243,7 +285,10 @@ mod tests {
 
     #[test]
     fn polynomial_horner() {
-        let m = Polynomial { coefficients: vec![1.0, -0.01, 1e-4], floor: 1e-6 };
+        let m = Polynomial {
+            coefficients: vec![1.0, -0.01, 1e-4],
+            floor: 1e-6,
+        };
         let tau = 30.0;
         let e = m.expected_error(Some(tau)).unwrap();
         assert!((e - (1.0 - 0.3 + 0.09)).abs() < 1e-12);
@@ -251,7 +296,8 @@ mod tests {
 
     #[test]
     fn typetag_round_trip() {
-        let m: Box<dyn ErrorModel> = toml::from_str("type = \"inverse\"\nc = 0.2\nd = 0.003").unwrap();
+        let m: Box<dyn ErrorModel> =
+            toml::from_str("type = \"inverse\"\nc = 0.2\nd = 0.003").unwrap();
         assert!((m.expected_error(Some(2.0)).unwrap() - 0.103).abs() < 1e-12);
         let bad: Result<Box<dyn ErrorModel>, _> = toml::from_str("type = \"quadratic\"\nc = 0.2");
         assert!(bad.is_err());

@@ -1,11 +1,11 @@
 //! The pose estimator: one weighted least-squares solve per sample, warm-started from
 //! the previous sample's estimate within a segment, segments in parallel.
 
+use crate::EvalError;
 use crate::channel::{Builtin, ResidualKind};
 use crate::channel_set::ChannelSet;
 use crate::dataset::{Dataset, DatasetError};
 use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver, Status};
-use crate::EvalError;
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -43,7 +43,11 @@ pub struct SampleProblem<'a> {
 
 impl PoseProblem for SampleProblem<'_> {
     #[inline]
-    fn evaluate<F: FnMut(Residual)>(&mut self, x: &PoseVector, mut sink: F) -> Result<(), EvalError> {
+    fn evaluate<F: FnMut(Residual)>(
+        &mut self,
+        x: &PoseVector,
+        mut sink: F,
+    ) -> Result<(), EvalError> {
         let mut ctx = crate::channel::EvalContext::new(self.robot, x, self.cache);
         for (k, c) in self.compiled.iter().enumerate() {
             let (h, row) = match c.builtin {
@@ -54,7 +58,12 @@ impl PoseProblem for SampleProblem<'_> {
             if c.kind == ResidualKind::Angle {
                 r = wrap_angle(r);
             }
-            sink(Residual { value: r, weight: self.w[k], tolerance: self.tol[k], row });
+            sink(Residual {
+                value: r,
+                weight: self.w[k],
+                tolerance: self.tol[k],
+                row,
+            });
         }
         Ok(())
     }
@@ -127,7 +136,10 @@ impl Summary {
         let mean_max = |f: &dyn Fn(&SampleEstimate) -> Option<f64>| {
             let v: Vec<f64> = est.iter().filter_map(f).collect();
             if v.len() == n {
-                (Some(v.iter().sum::<f64>() / nf), Some(v.iter().cloned().fold(0.0, f64::max)))
+                (
+                    Some(v.iter().sum::<f64>() / nf),
+                    Some(v.iter().cloned().fold(0.0, f64::max)),
+                )
             } else {
                 (None, None)
             }
@@ -188,9 +200,18 @@ impl<S: Solver> Estimator<S> {
         let compiled = set
             .specs
             .iter()
-            .map(|s| Compiled { builtin: s.channel.builtin(&robot), kind: s.channel.residual_kind() })
+            .map(|s| Compiled {
+                builtin: s.channel.builtin(&robot),
+                kind: s.channel.residual_kind(),
+            })
             .collect();
-        Estimator { robot, set, compiled, solver, initial: InitialGuess::CommandOrHome }
+        Estimator {
+            robot,
+            set,
+            compiled,
+            solver,
+            initial: InitialGuess::CommandOrHome,
+        }
     }
 
     /// The robot.
@@ -211,7 +232,12 @@ impl<S: Solver> Estimator<S> {
     /// Buffers for [`Estimator::solve_in`]; allocate once, reuse for every solve.
     pub fn workspace(&self) -> Workspace {
         let m = self.set.specs.len();
-        Workspace { z: vec![0.0; m], w: vec![0.0; m], tol: vec![0.0; m], cache: vec![None; self.robot.cable_count()] }
+        Workspace {
+            z: vec![0.0; m],
+            w: vec![0.0; m],
+            tol: vec![0.0; m],
+            cache: vec![None; self.robot.cable_count()],
+        }
     }
 
     /// Solves one sample given its measurements, weights and tolerances, in
@@ -247,10 +273,14 @@ impl<S: Solver> Estimator<S> {
             .map(|s| {
                 let mcol = s.channel.measurement_column();
                 let label = format!("channel `{}`", s.channel.label());
-                let measurement = data.column(&mcol).ok_or_else(|| data.missing_column(&mcol, &label))?;
+                let measurement = data
+                    .column(&mcol)
+                    .ok_or_else(|| data.missing_column(&mcol, &label))?;
                 let aux = if s.error.needs_aux() {
                     let a = s.channel.aux_column().unwrap_or_default();
-                    Some(data.column(&a).ok_or_else(|| data.missing_column(&a, &format!("the error model of {label}")))?)
+                    Some(data.column(&a).ok_or_else(|| {
+                        data.missing_column(&a, &format!("the error model of {label}"))
+                    })?)
                 } else {
                     None
                 };
@@ -260,17 +290,39 @@ impl<S: Solver> Estimator<S> {
     }
 
     /// Fills the workspace from dataset row `row`: measurement, weight, tolerance.
-    fn load_row(&self, data: &Dataset, row: usize, cols: &[Columns], ws: &mut Workspace) -> Result<(), DatasetError> {
+    fn load_row(
+        &self,
+        data: &Dataset,
+        row: usize,
+        cols: &[Columns],
+        ws: &mut Workspace,
+    ) -> Result<(), DatasetError> {
         for (k, (c, s)) in cols.iter().zip(&self.set.specs).enumerate() {
             let z = data.value(row, c.measurement);
             if z.is_nan() {
-                return Err(data.error_at(row, Some(c.measurement), format!("the cell is empty, but channel `{}` needs it", s.channel.label()), "fill the cell, or drop the channel from the error-model file"));
+                return Err(data.error_at(
+                    row,
+                    Some(c.measurement),
+                    format!(
+                        "the cell is empty, but channel `{}` needs it",
+                        s.channel.label()
+                    ),
+                    "fill the cell, or drop the channel from the error-model file",
+                ));
             }
             let aux = match c.aux {
                 Some(a) => {
                     let v = data.value(row, a);
                     if v.is_nan() {
-                        return Err(data.error_at(row, Some(a), format!("the tension is empty, but the error model of `{}` needs it", s.channel.label()), "fill the cell, or use a constant error model"));
+                        return Err(data.error_at(
+                            row,
+                            Some(a),
+                            format!(
+                                "the tension is empty, but the error model of `{}` needs it",
+                                s.channel.label()
+                            ),
+                            "fill the cell, or use a constant error model",
+                        ));
                     }
                     Some(v)
                 }
@@ -310,7 +362,11 @@ impl<S: Solver> Estimator<S> {
     }
 
     /// As [`Estimator::estimate`], calling `progress(k)` after every `k` samples done.
-    pub fn estimate_with_progress(&self, data: &Dataset, progress: &(dyn Fn(u64) + Sync)) -> Result<Vec<SampleEstimate>, DatasetError> {
+    pub fn estimate_with_progress(
+        &self,
+        data: &Dataset,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<Vec<SampleEstimate>, DatasetError> {
         let cols = self.columns(data)?;
         let gt = data.pose_columns("gt_");
         let segments = data.segments();
@@ -334,7 +390,8 @@ impl<S: Solver> Estimator<S> {
                         Some(g) => {
                             let gv = PoseVector::from_fn(|k, _| data.value(row, g[k]));
                             if gv.iter().all(|v| v.is_finite()) {
-                                let (a, b) = (Pose::from_vector(&report.pose), Pose::from_vector(&gv));
+                                let (a, b) =
+                                    (Pose::from_vector(&report.pose), Pose::from_vector(&gv));
                                 (Some(a.position_error(&b)), Some(a.orientation_error(&b)))
                             } else {
                                 (None, None)
@@ -342,7 +399,12 @@ impl<S: Solver> Estimator<S> {
                         }
                         None => (None, None),
                     };
-                    out.push(SampleEstimate { report, time_ns, position_error: pe, orientation_error: oe });
+                    out.push(SampleEstimate {
+                        report,
+                        time_ns,
+                        position_error: pe,
+                        orientation_error: oe,
+                    });
                     if out.len() % 256 == 0 {
                         progress(256);
                     }

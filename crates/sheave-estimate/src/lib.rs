@@ -28,4 +28,6 @@ pub use channel_set::{ChannelSet, ChannelSpec};
 pub use dataset::{Dataset, DatasetError};
 pub use error_model::{ErrorModel, ErrorModelError};
 pub use estimator::{Estimator, InitialGuess, SampleEstimate, Summary, Workspace};
-pub use solver::{AnySolver, GaussNewton, LevenbergMarquardt, SolveReport, Solver, Status, Termination};
+pub use solver::{
+    AnySolver, GaussNewton, LevenbergMarquardt, SolveReport, Solver, Status, Termination,
+};

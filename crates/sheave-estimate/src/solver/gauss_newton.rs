@@ -21,7 +21,18 @@ impl Solver for GaussNewton {
         let mut evaluations = 1;
         let mut n = match Normal::at(problem, &x) {
             Ok(n) => n,
-            Err(_) => return report(&x, Status::GeometryUndefined, 0, 1, f64::NAN, None, &dx, false),
+            Err(_) => {
+                return report(
+                    &x,
+                    Status::GeometryUndefined,
+                    0,
+                    1,
+                    f64::NAN,
+                    None,
+                    &dx,
+                    false,
+                );
+            }
         };
         let initial_cost = n.cost;
         let mut iterations = 0;
@@ -38,7 +49,9 @@ impl Solver for GaussNewton {
             if iterations >= t.max_iterations {
                 break Status::IterationLimit;
             }
-            let Some(chol) = n.h.cholesky() else { break Status::RankDeficient };
+            let Some(chol) = n.h.cholesky() else {
+                break Status::RankDeficient;
+            };
             dx = -chol.solve(&n.g);
             x += dx;
             iterations += 1;
@@ -46,13 +59,31 @@ impl Solver for GaussNewton {
             n = match Normal::at(problem, &x) {
                 Ok(n) => n,
                 Err(_) => {
-                    return report(&x, Status::GeometryUndefined, iterations, evaluations, initial_cost, None, &dx, false);
+                    return report(
+                        &x,
+                        Status::GeometryUndefined,
+                        iterations,
+                        evaluations,
+                        initial_cost,
+                        None,
+                        &dx,
+                        false,
+                    );
                 }
             };
             if n.finite && step_small(t, &dx) {
                 break Status::StepSmall;
             }
         };
-        report(&x, status, iterations, evaluations, initial_cost, Some(&n), &dx, self.covariance)
+        report(
+            &x,
+            status,
+            iterations,
+            evaluations,
+            initial_cost,
+            Some(&n),
+            &dx,
+            self.covariance,
+        )
     }
 }

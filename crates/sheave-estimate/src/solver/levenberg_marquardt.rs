@@ -17,7 +17,11 @@ pub struct LevenbergMarquardt {
 
 impl Default for LevenbergMarquardt {
     fn default() -> Self {
-        LevenbergMarquardt { termination: Termination::default(), initial_damping: 1e-4, covariance: false }
+        LevenbergMarquardt {
+            termination: Termination::default(),
+            initial_damping: 1e-4,
+            covariance: false,
+        }
     }
 }
 
@@ -29,7 +33,18 @@ impl Solver for LevenbergMarquardt {
         let mut evaluations = 1;
         let mut n = match Normal::at(problem, &x) {
             Ok(n) => n,
-            Err(_) => return report(&x, Status::GeometryUndefined, 0, 1, f64::NAN, None, &dx, false),
+            Err(_) => {
+                return report(
+                    &x,
+                    Status::GeometryUndefined,
+                    0,
+                    1,
+                    f64::NAN,
+                    None,
+                    &dx,
+                    false,
+                );
+            }
         };
         let initial_cost = n.cost;
         let mut iterations = 0;
@@ -54,7 +69,9 @@ impl Solver for LevenbergMarquardt {
                 // Marquardt's scaling, with a floor so a zero column still damps.
                 a[(k, k)] += lambda * n.h[(k, k)].max(1e-12 * max_diag.max(1.0));
             }
-            let Some(chol) = a.cholesky() else { break Status::RankDeficient };
+            let Some(chol) = a.cholesky() else {
+                break Status::RankDeficient;
+            };
             let step = -chol.solve(&n.g);
             let trial_x = x + step;
             iterations += 1;
@@ -64,7 +81,11 @@ impl Solver for LevenbergMarquardt {
                 Ok(m) if m.finite && m.cost <= n.cost => {
                     // Gain ratio against the model decrease.
                     let predicted = -(step.dot(&n.g) + 0.5 * step.dot(&(n.h * step)));
-                    let rho = if predicted > 0.0 { (n.cost - m.cost) / predicted } else { 1.0 };
+                    let rho = if predicted > 0.0 {
+                        (n.cost - m.cost) / predicted
+                    } else {
+                        1.0
+                    };
                     lambda *= (1.0_f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
                     nu = 2.0;
                     true
@@ -92,6 +113,15 @@ impl Solver for LevenbergMarquardt {
                 }
             }
         };
-        report(&x, status, iterations, evaluations, initial_cost, Some(&n), &dx, self.covariance)
+        report(
+            &x,
+            status,
+            iterations,
+            evaluations,
+            initial_cost,
+            Some(&n),
+            &dx,
+            self.covariance,
+        )
     }
 }

@@ -98,7 +98,10 @@ pub enum Status {
 impl Status {
     /// `true` for the three convergence criteria.
     pub fn converged(self) -> bool {
-        matches!(self, Status::ResidualsWithinTolerance | Status::StepSmall | Status::GradientSmall)
+        matches!(
+            self,
+            Status::ResidualsWithinTolerance | Status::StepSmall | Status::GradientSmall
+        )
     }
 
     /// Name used in files and reports.
@@ -151,7 +154,11 @@ impl SolveReport {
         format!(
             "status: {} ({})\niterations: {} (evaluations: {})\ncost: {:.6e} -> {:.6e}\n|grad_p| = {:.3e} 1/m, |grad_eps| = {:.3e} 1/rad\n|step_p| = {:.3e} m, |step_eps| = {:.3e} rad\npose: [{:.6}, {:.6}, {:.6}, {:.6}, {:.6}, {:.6}]{}",
             self.status.name(),
-            if self.status.converged() { "converged" } else { "failed" },
+            if self.status.converged() {
+                "converged"
+            } else {
+                "failed"
+            },
             self.iterations,
             self.evaluations,
             self.initial_cost,
@@ -237,12 +244,17 @@ impl Normal {
                 n.h[(c, rr)] = n.h[(rr, c)];
             }
         }
-        n.finite = n.cost.is_finite() && n.g.iter().all(|v| v.is_finite()) && n.h.iter().all(|v| v.is_finite());
+        n.finite = n.cost.is_finite()
+            && n.g.iter().all(|v| v.is_finite())
+            && n.h.iter().all(|v| v.is_finite());
         Ok(n)
     }
 
     pub(crate) fn gradient_norms(&self) -> (f64, f64) {
-        (self.g.fixed_rows::<3>(0).norm(), self.g.fixed_rows::<3>(3).norm())
+        (
+            self.g.fixed_rows::<3>(0).norm(),
+            self.g.fixed_rows::<3>(3).norm(),
+        )
     }
 }
 
@@ -273,8 +285,16 @@ pub(crate) fn wrap_pose(x: &PoseVector) -> PoseVector {
 pub(crate) fn covariance(h: &Matrix6<f64>) -> (Option<Matrix6<f64>>, usize) {
     let eig = h.symmetric_eigen();
     let max = eig.eigenvalues.iter().cloned().fold(0.0_f64, f64::max);
-    let rank = eig.eigenvalues.iter().filter(|&&e| e > 6.0 * f64::EPSILON * max).count();
-    let cov = if rank == 6 { h.cholesky().map(|c| c.inverse()) } else { None };
+    let rank = eig
+        .eigenvalues
+        .iter()
+        .filter(|&&e| e > 6.0 * f64::EPSILON * max)
+        .count();
+    let cov = if rank == 6 {
+        h.cholesky().map(|c| c.inverse())
+    } else {
+        None
+    };
     (cov, rank)
 }
 
@@ -290,7 +310,9 @@ pub(crate) fn report(
     last_step: &Vector6<f64>,
     want_covariance: bool,
 ) -> SolveReport {
-    let (gp, go) = last.map(|n| n.gradient_norms()).unwrap_or((f64::NAN, f64::NAN));
+    let (gp, go) = last
+        .map(|n| n.gradient_norms())
+        .unwrap_or((f64::NAN, f64::NAN));
     let (sp, so) = step_norms(last_step);
     let (cov, rank) = match (want_covariance, last) {
         (true, Some(n)) if n.finite => {

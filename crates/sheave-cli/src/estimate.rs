@@ -1,0 +1,132 @@
+//! `sheave estimate --robot R --errors M --data D [--solver gn|lm] [-o poses.csv] [--json]`.
+
+use crate::progress;
+use sheave_estimate::{
+    AnySolver, ChannelSet, Dataset, Estimator, GaussNewton, LevenbergMarquardt, SampleEstimate,
+    Summary,
+};
+use sheave_model::Robot;
+use std::io::Write;
+
+/// Which solver.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolverChoice {
+    /// Gauss-Newton (the paper's).
+    Gn,
+    /// Levenberg-Marquardt.
+    Lm,
+}
+
+/// Arguments of `sheave estimate`.
+#[derive(clap::Args, Debug)]
+pub struct EstimateArgs {
+    /// Robot description (TOML).
+    #[arg(long)]
+    pub robot: String,
+    /// Error-model file (TOML): the channels to fuse and their error models.
+    #[arg(long)]
+    pub errors: String,
+    /// Dataset (CSV, conventions.md format).
+    #[arg(long)]
+    pub data: String,
+    /// Solver.
+    #[arg(long, value_enum, default_value_t = SolverChoice::Gn)]
+    pub solver: SolverChoice,
+    /// Write the per-sample estimates to this CSV file.
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<String>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Builds the solver the flag names.
+pub fn solver(choice: SolverChoice) -> AnySolver {
+    match choice {
+        SolverChoice::Gn => AnySolver::GaussNewton(GaussNewton::default()),
+        SolverChoice::Lm => AnySolver::LevenbergMarquardt(LevenbergMarquardt::default()),
+    }
+}
+
+/// Runs the subcommand.
+pub fn run(a: &EstimateArgs) -> Result<(), String> {
+    let robot = Robot::load(&a.robot).map_err(|e| e.to_string())?;
+    let set = ChannelSet::load(&a.errors, &robot).map_err(|e| e.to_string())?;
+    let data = Dataset::load(&a.data).map_err(|e| e.to_string())?;
+    if data.is_empty() {
+        return Err(format!(
+            "{}: the dataset has a header but no rows; give at least one sample",
+            a.data
+        ));
+    }
+    let est = Estimator::with_solver(robot, set, solver(a.solver));
+    let pb = progress::bar(data.len() as u64, "estimating");
+    let results = est
+        .estimate_with_progress(&data, &|k| pb.inc(k))
+        .map_err(|e| e.to_string())?;
+    pb.finish_and_clear();
+    if let Some(path) = &a.output {
+        write_poses(path, &data, &results).map_err(|e| {
+            format!(
+                "{path}: cannot write the estimates: {e}; check the folder exists and is writable"
+            )
+        })?;
+    }
+    let s = Summary::of(&results);
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&s).expect("json"));
+    } else {
+        print_summary(&s);
+    }
+    Ok(())
+}
+
+/// Prints a summary as text.
+pub fn print_summary(s: &Summary) {
+    println!("samples: {}", s.samples);
+    println!("converged: {:.2} %", 100.0 * s.converged);
+    match (s.pos_err_mean, s.pos_err_max, s.ori_err_mean, s.ori_err_max) {
+        (Some(pm), Some(px), Some(om), Some(ox)) => {
+            println!("position error: mean {pm:.6} m, max {px:.6} m");
+            println!("orientation error: mean {om:.6} rad, max {ox:.6} rad");
+        }
+        _ => println!("position/orientation error: no gt_* columns in every row, not computed"),
+    }
+    println!("iterations: mean {:.3}, max {}", s.iter_mean, s.iter_max);
+    println!(
+        "solve time: mean {:.2} us, max {:.2} us",
+        s.time_mean_us, s.time_max_us
+    );
+}
+
+fn write_poses(path: &str, data: &Dataset, est: &[SampleEstimate]) -> std::io::Result<()> {
+    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(
+        f,
+        "t,x,y,z,roll,pitch,yaw,status,iterations,time_us,initial_cost,final_cost,pos_err,ori_err"
+    )?;
+    let tcol = data.column("t").expect("t is required");
+    for (row, e) in est.iter().enumerate() {
+        let p = &e.report.pose;
+        let opt = |v: Option<f64>| v.map(|x| format!("{x:.9e}")).unwrap_or_default();
+        writeln!(
+            f,
+            "{},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},{},{},{:.3},{:.6e},{:.6e},{},{}",
+            data.value(row, tcol),
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+            p[4],
+            p[5],
+            e.report.status.name(),
+            e.report.iterations,
+            e.time_ns as f64 / 1e3,
+            e.report.initial_cost,
+            e.report.final_cost,
+            opt(e.position_error),
+            opt(e.orientation_error),
+        )?;
+    }
+    f.flush()
+}
