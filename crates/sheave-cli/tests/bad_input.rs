@@ -1,0 +1,266 @@
+//! Bad input: one clear error line on stderr saying what, where and how to fix, exit
+//! code 2, never a panic.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo(p: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
+}
+
+fn tmp(name: &str, text: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sheave-bad-input-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let p = dir.join(name);
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// Runs `sheave args...`, asserts exit 2 and one error line, returns the line.
+fn fails(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_sheave"))
+        .args(args)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(2), "args {args:?}: stderr {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let lines: Vec<&str> = err.lines().collect();
+    assert_eq!(lines.len(), 1, "one line expected, got: {err}");
+    assert!(lines[0].starts_with("error: "), "{err}");
+    assert!(
+        String::from_utf8_lossy(&out.stdout).is_empty(),
+        "no partial output on error"
+    );
+    lines[0].to_string()
+}
+
+fn irma() -> String {
+    std::fs::read_to_string(repo("robots/irma4u.toml")).unwrap()
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn malformed_toml() {
+    let p = tmp(
+        "malformed.toml",
+        &irma().replacen("mass = 12.992", "mass = = 12.992", 1),
+    );
+    let e = fails(&["check", s(&p)]);
+    // Line 19 of robots/irma4u.toml holds the mass; column 8 is the second `=`.
+    assert!(e.contains("malformed.toml:19:8:"), "{e}");
+}
+
+#[test]
+fn unknown_key() {
+    let p = tmp(
+        "unknown-key.toml",
+        &irma().replacen("mass = 12.992", "mas = 12.992", 1),
+    );
+    let e = fails(&["check", s(&p)]);
+    assert!(
+        e.contains("unknown field `mas`") && e.contains("fix:"),
+        "{e}"
+    );
+}
+
+#[test]
+fn non_orthonormal_swivel_frame() {
+    // Cable 2's i axis tilted (line 52 of robots/irma4u.toml): no longer a unit vector.
+    let t = irma().replacen(
+        "d = [1.066, 1.155, 1.839], i = [0.0, 0.0, -1.0]",
+        "d = [1.066, 1.155, 1.839], i = [0.0, 0.1, -1.0]",
+        1,
+    );
+    let p = tmp("frame.toml", &t);
+    let e = fails(&["check", s(&p)]);
+    assert!(
+        e.contains("cable[2].anchor.i") && e.contains("not orthonormal") && e.contains("fix:"),
+        "{e}"
+    );
+    assert!(e.contains("frame.toml:52:67:"), "{e}");
+}
+
+#[test]
+fn left_handed_frame_and_bad_radius_and_index_gap() {
+    let t = irma().replacen(
+        "k = [1.0, 0.0, 0.0], r = 0.030",
+        "k = [-1.0, 0.0, 0.0], r = 0.030",
+        1,
+    );
+    let e = fails(&["check", s(&tmp("left.toml", &t))]);
+    assert!(
+        e.contains("left-handed") && e.contains("cable[1].anchor.k"),
+        "{e}"
+    );
+    let t = irma().replacen("r = 0.030", "r = -0.030", 1);
+    let e = fails(&["check", s(&tmp("radius.toml", &t))]);
+    assert!(
+        e.contains("cable[1].anchor.r") && e.contains("positive"),
+        "{e}"
+    );
+    let t = irma().replacen("index = 3", "index = 5", 1);
+    let e = fails(&["check", s(&tmp("gap.toml", &t))]);
+    assert!(e.contains("index 5 is outside 1..=4"), "{e}");
+    let t = irma().replacen("mass = 12.992", "mass = nan", 1);
+    let e = fails(&["check", s(&tmp("nan.toml", &t))]);
+    assert!(
+        e.contains("platform.mass") && e.contains("not a finite number"),
+        "{e}"
+    );
+}
+
+#[test]
+fn pose_with_undefined_pulley_geometry() {
+    // Puts cable 1's platform anchor on its swivel axis (y = -1.155, z = 1.839).
+    let e = fails(&[
+        "check",
+        s(&repo("robots/irma4u.toml")),
+        "--pose",
+        "0,-1.08,1.573,0,0,0",
+    ]);
+    assert!(e.contains("swivel axis") && e.contains("cable 1"), "{e}");
+}
+
+fn dataset(header: &str, row: &str) -> PathBuf {
+    tmp(
+        &format!("d{}.csv", header.len() + row.len()),
+        &format!("{header}\n{row}\n"),
+    )
+}
+
+const HEAD: &str =
+    "t,l_1,l_2,l_3,l_4,sigma_1,sigma_2,sigma_3,sigma_4,tau_1,tau_2,tau_3,tau_4,roll,pitch,yaw";
+const ROW: &str = "0,1.7997,1.8002,1.8002,1.7997,0.8375,-0.8375,0.8375,-0.8375,60,60,60,60,0,0,0";
+
+fn estimate(models: &str, data: &Path) -> String {
+    fails(&[
+        "estimate",
+        "--robot",
+        s(&repo("robots/irma4u.toml")),
+        "--errors",
+        s(&repo(models)),
+        "--data",
+        s(data),
+    ])
+}
+
+#[test]
+fn csv_problems_are_located() {
+    let e = estimate(
+        "models/irma4u-constant.toml",
+        &dataset(&HEAD.replace(",l_3,", ",l3,"), ROW),
+    );
+    assert!(e.contains("column `l_3`") && e.contains("missing"), "{e}");
+    let e = estimate(
+        "models/irma4u-constant.toml",
+        &dataset(HEAD, &ROW.replacen("1.8002", "NaN", 1)),
+    );
+    assert!(
+        e.contains(":2 (row 1), column `l_2`") && e.contains("not a finite number"),
+        "{e}"
+    );
+    let e = estimate(
+        "models/irma4u-constant.toml",
+        &dataset(HEAD, &ROW.replacen("1.8002", "one", 1)),
+    );
+    assert!(
+        e.contains("column `l_2`") && e.contains("`one` is not a number"),
+        "{e}"
+    );
+    let e = estimate(
+        "models/irma4u-constant.toml",
+        &dataset(HEAD, &ROW.replacen("1.8002", "", 1)),
+    );
+    assert!(e.contains("column `l_2`") && e.contains("empty"), "{e}");
+}
+
+#[test]
+fn slack_cable_under_inverse_model() {
+    let e = estimate(
+        "models/irma4u-inverse.toml",
+        &dataset(HEAD, &ROW.replacen(",60,", ",0,", 1)),
+    );
+    assert!(e.contains("column `tau_1`") && e.contains("slack"), "{e}");
+    // The same sample is fine under the linear model, which is defined at zero tension.
+    let out = Command::new(env!("CARGO_BIN_EXE_sheave"))
+        .args([
+            "estimate",
+            "--robot",
+            s(&repo("robots/irma4u.toml")),
+            "--errors",
+            s(&repo("models/irma4u-linear.toml")),
+            "--data",
+            s(&dataset(HEAD, &ROW.replacen(",60,", ",0,", 1))),
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn unknown_channel_and_error_model_types() {
+    let m = std::fs::read_to_string(repo("models/irma4u-constant.toml")).unwrap();
+    let p = tmp(
+        "bad-channel.toml",
+        &m.replacen("type = \"swivel_angle\"", "type = \"swivel\"", 1),
+    );
+    let e = fails(&[
+        "estimate",
+        "--robot",
+        s(&repo("robots/irma4u.toml")),
+        "--errors",
+        s(&p),
+        "--data",
+        s(&dataset(HEAD, ROW)),
+    ]);
+    assert!(
+        e.contains("unknown variant `swivel`") && e.contains("channel[5].measure"),
+        "{e}"
+    );
+    let p = tmp(
+        "bad-model.toml",
+        &m.replacen("type = \"constant\"", "type = \"gaussian\"", 1),
+    );
+    let e = fails(&[
+        "estimate",
+        "--robot",
+        s(&repo("robots/irma4u.toml")),
+        "--errors",
+        s(&p),
+        "--data",
+        s(&dataset(HEAD, ROW)),
+    ]);
+    assert!(
+        e.contains("unknown variant `gaussian`") && e.contains("channel[1].error"),
+        "{e}"
+    );
+    let p = tmp("bad-cable.toml", &m.replacen("cable = 4", "cable = 9", 1));
+    let e = fails(&[
+        "estimate",
+        "--robot",
+        s(&repo("robots/irma4u.toml")),
+        "--errors",
+        s(&p),
+        "--data",
+        s(&dataset(HEAD, ROW)),
+    ]);
+    assert!(e.contains("cable 9") && e.contains("cables 1 to 4"), "{e}");
+}
+
+#[test]
+fn missing_files() {
+    let e = fails(&["check", "no/such/robot.toml"]);
+    assert!(
+        e.contains("no/such/robot.toml") && e.contains("cannot read"),
+        "{e}"
+    );
+}
