@@ -1,1 +1,13 @@
-//! tmp
+//! # sheave-sim
+//!
+//! The physics simulator of sheave (issue 3): it plays the real machine for the
+//! estimator. See `docs/simulator.md` for the models, equations, parameters and limits.
+#![deny(missing_docs)]
+// Numeric kernels index several parallel per-cable arrays in one loop; index loops are
+// clearer there than zipped iterators, and solver return tuples are local plumbing.
+#![allow(clippy::needless_range_loop, clippy::type_complexity)]
+
+pub mod catenary;
+pub mod error;
+pub mod kinematics;
+pub mod statics;

@@ -1,0 +1,148 @@
+//! Errors of the simulator. Every error says what is wrong, where (file:line:column,
+//! trajectory sample, cable) and how to fix it, on one line.
+
+use sheave_model::GeometryError;
+use std::fmt;
+
+/// Why a statics problem has no acceptable solution.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum StaticsError {
+    /// The cable geometry is undefined at a pose the solver reached.
+    #[error("{0}")]
+    Geometry(#[from] GeometryError),
+    /// Newton's method did not reach an equilibrium.
+    #[error(
+        "no static equilibrium found after {iterations} iterations (force residual {force_residual:.3e} N, length residual {length_residual:.3e} m, {taut} taut cables): the commanded cable lengths leave the platform unsupported or outside the workspace"
+    )]
+    NoEquilibrium {
+        /// Iterations spent.
+        iterations: usize,
+        /// Largest generalised-force residual (N or N m).
+        force_residual: f64,
+        /// Largest cable-length residual (m).
+        length_residual: f64,
+        /// Number of taut cables at the last iterate.
+        taut: usize,
+    },
+    /// An equilibrium exists but is not stable (the reduced stiffness is not positive definite).
+    #[error(
+        "the equilibrium found is unstable (reduced stiffness not positive definite, smallest pivot {pivot:.3e}): the commanded cable lengths have no stable equilibrium near the starting pose"
+    )]
+    Unstable {
+        /// Smallest diagonal pivot met in the failed factorisation.
+        pivot: f64,
+    },
+    /// Equilibrium would need a cable to push.
+    #[error(
+        "cable {cable} would need a tension of {tension:.3} N (limits {min:.3}..{max:.3} N): the pose is outside the static workspace"
+    )]
+    OutsideWorkspace {
+        /// Cable index (1-based).
+        cable: usize,
+        /// The tension it would need (N).
+        tension: f64,
+        /// Lower limit (N).
+        min: f64,
+        /// Upper limit (N).
+        max: f64,
+    },
+    /// No tension distribution within the limits exists.
+    #[error(
+        "no tension distribution within the cable limits exists at this pose (best attempt violates cable {cable} by {violation:.3} N)"
+    )]
+    NoTensionDistribution {
+        /// The cable that could not be kept within its limits.
+        cable: usize,
+        /// By how much (N).
+        violation: f64,
+    },
+    /// Rigid cables of an over-constrained robot were given lengths no pose satisfies.
+    #[error(
+        "the commanded lengths of the inextensible cables are inconsistent (no pose fits them: largest misfit {misfit:.3e} m on cable {cable}); simulate a mismatched over-constrained robot with an `elasticity` effect"
+    )]
+    InconsistentRigidLengths {
+        /// Largest length misfit (m).
+        misfit: f64,
+        /// Cable with that misfit.
+        cable: usize,
+    },
+    /// The equilibrium needs a cable strain no rope survives.
+    #[error(
+        "cable {cable} would be stretched by {strain_percent:.2} % (tension {tension:.1} N) at equilibrium: the commanded length is far too short for the geometry"
+    )]
+    Overstretched {
+        /// Cable index (1-based).
+        cable: usize,
+        /// Strain in percent.
+        strain_percent: f64,
+        /// Tension (N).
+        tension: f64,
+    },
+    /// A bad value reached the solver.
+    #[error("invalid input: {0}")]
+    Invalid(String),
+}
+
+/// A simulator error: one line with what, where and how to fix it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimError {
+    /// Where: a file with line and column, a trajectory sample, a cable.
+    pub location: String,
+    /// What is wrong.
+    pub message: String,
+    /// How to fix it.
+    pub hint: String,
+}
+
+impl SimError {
+    /// Builds an error from its three parts.
+    pub fn new(
+        location: impl Into<String>,
+        message: impl Into<String>,
+        hint: impl Into<String>,
+    ) -> Self {
+        SimError {
+            location: location.into(),
+            message: message.into(),
+            hint: hint.into(),
+        }
+    }
+
+    /// Wraps a statics failure at `location` with the default hint for it.
+    pub fn statics(location: impl Into<String>, e: &StaticsError) -> Self {
+        let hint = match e {
+            StaticsError::Geometry(_) => {
+                "keep the commanded poses inside the frame, away from the pulleys"
+            }
+            StaticsError::NoEquilibrium { .. } | StaticsError::Unstable { .. } => {
+                "keep the commanded pose inside the static workspace (every tension above a few newtons) or shorten the trajectory step"
+            }
+            StaticsError::OutsideWorkspace { .. } => {
+                "move the commanded pose towards the workspace centre, or reduce the commanded yaw"
+            }
+            StaticsError::NoTensionDistribution { .. } => {
+                "move the pose inward or widen the robot's tension limits"
+            }
+            StaticsError::InconsistentRigidLengths { .. } => {
+                "add an `elasticity` effect to the scenario (the robot file's EA values are plausible)"
+            }
+            StaticsError::Overstretched { .. } => {
+                "command longer cables (check the homing and the transmission-ratio parameters)"
+            }
+            StaticsError::Invalid(_) => "give finite values in SI units",
+        };
+        SimError::new(location, e.to_string(), hint)
+    }
+}
+
+impl fmt::Display for SimError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.location, self.message)?;
+        if !self.hint.is_empty() {
+            write!(f, "; fix: {}", self.hint)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for SimError {}
