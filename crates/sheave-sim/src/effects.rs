@@ -1,0 +1,1031 @@
+//! The library of unmodelled effects: what makes the simulated machine differ from
+//! the estimator's simple model (massless, inextensible, straight cables, perfect
+//! sensors).
+//!
+//! Each effect is a serialisable value with a `type` tag (typetag); a scenario lists
+//! them in `[[effect]]` tables. An effect states the dataset channels it perturbs
+//! ([`Effect::channels`]), its physical origin ([`Effect::origin`]) and folds its
+//! parameters into the [`Perturbations`] the simulator runs on ([`Effect::apply`]).
+//! Parameters are explicit (per-cable arrays have one entry per cable, in index order)
+//! and SI. The same vocabulary of tags is shared with the estimator's model
+//! augmentations for the sim-to-real diagnosis.
+
+use crate::envelope::Envelope;
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use sheave_model::{Robot, rotation_rpy};
+use std::fmt;
+
+/// A dataset channel (a column group of conventions.md's CSV format).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Channel {
+    /// `l_<i>`: cable length from the winch encoder (1-based cable index).
+    Length(usize),
+    /// `sigma_<i>`: swivel angle.
+    Swivel(usize),
+    /// `tau_<i>`: load-cell tension.
+    Tension(usize),
+    /// `laser_<i>`: laser distance.
+    Laser(usize),
+    /// `roll`, from the AHRS.
+    Roll,
+    /// `pitch`, from the AHRS.
+    Pitch,
+    /// `yaw`, from the AHRS.
+    Yaw,
+    /// `gt_x` ... `gt_yaw` (index 0..6 in pose-vector order), from the tracker.
+    Truth(usize),
+    /// `payload`: the payload mass column.
+    Payload,
+}
+
+impl Channel {
+    /// The CSV column name.
+    pub fn column(&self) -> String {
+        const GT: [&str; 6] = ["gt_x", "gt_y", "gt_z", "gt_roll", "gt_pitch", "gt_yaw"];
+        match self {
+            Channel::Length(i) => format!("l_{i}"),
+            Channel::Swivel(i) => format!("sigma_{i}"),
+            Channel::Tension(i) => format!("tau_{i}"),
+            Channel::Laser(i) => format!("laser_{i}"),
+            Channel::Roll => "roll".into(),
+            Channel::Pitch => "pitch".into(),
+            Channel::Yaw => "yaw".into(),
+            Channel::Truth(k) => GT[*k].into(),
+            Channel::Payload => "payload".into(),
+        }
+    }
+
+    /// Every channel that depends on the machine's true pose or tensions: what a
+    /// physical effect (one that changes the machine rather than a sensor) perturbs.
+    /// The encoder lengths are not among them: under position control they follow the
+    /// command whatever the machine does.
+    pub fn physical(robot: &Robot) -> Vec<Channel> {
+        let mut v = Vec::new();
+        for c in &robot.cables {
+            v.push(Channel::Swivel(c.index));
+            v.push(Channel::Tension(c.index));
+            v.push(Channel::Laser(c.index));
+        }
+        v.extend([Channel::Roll, Channel::Pitch, Channel::Yaw]);
+        v.extend((0..6).map(Channel::Truth));
+        v
+    }
+}
+
+impl fmt::Display for Channel {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.column())
+    }
+}
+
+/// A group of channels, as latency and noise effects name them in files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ChannelGroup {
+    /// Winch-encoder lengths `l_<i>`.
+    Length,
+    /// Swivel angles `sigma_<i>`.
+    Swivel,
+    /// Load-cell tensions `tau_<i>`.
+    Tension,
+    /// Laser distances `laser_<i>`.
+    Laser,
+    /// AHRS roll, pitch, yaw.
+    Ahrs,
+    /// Tracker ground truth `gt_*`.
+    Truth,
+}
+
+impl ChannelGroup {
+    /// The channels of this group on `robot`.
+    pub fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        let idx = robot.cables.iter().map(|c| c.index);
+        match self {
+            ChannelGroup::Length => idx.map(Channel::Length).collect(),
+            ChannelGroup::Swivel => idx.map(Channel::Swivel).collect(),
+            ChannelGroup::Tension => idx.map(Channel::Tension).collect(),
+            ChannelGroup::Laser => idx.map(Channel::Laser).collect(),
+            ChannelGroup::Ahrs => vec![Channel::Roll, Channel::Pitch, Channel::Yaw],
+            ChannelGroup::Truth => (0..6).map(Channel::Truth).collect(),
+        }
+    }
+}
+
+/// Kelvin-Voigt creep of one cable: the creep strain `eps_c` obeys
+/// `d eps_c/dt = (J tau - eps_c) / T`, so under a held tension it approaches `J tau`
+/// with time constant `T`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CreepParams {
+    /// Creep compliance `J` (1/N): steady creep strain per newton.
+    pub compliance: f64,
+    /// Retardation time `T` (s).
+    pub retardation_time: f64,
+}
+
+/// Payload added to the platform.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PayloadParams {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Its centre of gravity in the platform frame (m).
+    pub center_of_gravity: Vector3<f64>,
+    /// Added after homing (the DCLM experiment) rather than before.
+    pub after_homing: bool,
+}
+
+/// A tension-dependent noise source.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TensionNoiseParams {
+    /// Which channel group it perturbs (length, swivel or laser).
+    pub group: ChannelGroup,
+    /// Envelope per cable.
+    pub envelopes: Vec<Envelope>,
+    /// Random stream id (the effect's position in the scenario).
+    pub stream: u64,
+}
+
+/// The aggregate of all effects of a scenario: what the simulator runs on. Every field
+/// defaults to "no effect".
+#[derive(Clone, Debug, PartialEq)]
+pub struct Perturbations {
+    /// Linear stiffness EA per cable (N), `None`: inextensible cables.
+    pub stiffness: Option<Vec<f64>>,
+    /// Toe-region strain and tension per cable (see [`crate::statics::CableLaw`]).
+    pub toe: Option<Vec<(f64, f64)>>,
+    /// Weight per length for sag (N/m), `None`: straight cables.
+    pub sag: Option<Vec<f64>>,
+    /// Transmission-ratio error seen by the length reading only (relative).
+    pub ratio_sensor: Vec<f64>,
+    /// Transmission-ratio error inside the drive (relative).
+    pub ratio_drive: Vec<f64>,
+    /// Homing offset of the length reading only (m).
+    pub homing_sensor: Vec<f64>,
+    /// Homing offset inside the drive (m).
+    pub homing_drive: Vec<f64>,
+    /// Frame-anchor position error per cable (m).
+    pub frame_anchor: Vec<Vector3<f64>>,
+    /// Platform-anchor position error per cable (m, platform frame).
+    pub platform_anchor: Vec<Vector3<f64>>,
+    /// Pulley radius error per cable (m).
+    pub pulley_radius: Vec<f64>,
+    /// Swivel-encoder offset per cable (rad).
+    pub swivel_offset: Vec<f64>,
+    /// Swivel dead band (backlash/friction) half-width per cable, vs tension.
+    pub swivel_friction: Option<Vec<Envelope>>,
+    /// AHRS mounting rotation (sensor frame in the platform frame).
+    pub ahrs_misalignment: Matrix3<f64>,
+    /// AHRS bias (rad).
+    pub ahrs_bias: Vector3<f64>,
+    /// AHRS white-noise standard deviations (rad) and the random stream.
+    pub ahrs_noise: Option<(Vector3<f64>, u64)>,
+    /// Yaw drift rate (rad/s), random-walk intensity (rad/sqrt(s)) and stream.
+    pub yaw_drift: Option<(f64, f64, u64)>,
+    /// Load-cell offset per cable (N).
+    pub load_cell_offset: Vec<f64>,
+    /// Load-cell gain error per cable (relative).
+    pub load_cell_gain: Vec<f64>,
+    /// Load-cell noise standard deviation per cable (N) and stream.
+    pub load_cell_noise: Option<(Vec<f64>, u64)>,
+    /// Tracker noise: position and rotation standard deviations (m, rad), stream.
+    pub tracker_noise: Option<(f64, f64, u64)>,
+    /// Creep per cable and whether it starts in steady state at the homing tensions.
+    pub creep: Option<(Vec<CreepParams>, bool)>,
+    /// Latency per channel group (s).
+    pub latency: Vec<(ChannelGroup, f64)>,
+    /// Tension-dependent noises.
+    pub tension_noise: Vec<TensionNoiseParams>,
+    /// Payload.
+    pub payload: Option<PayloadParams>,
+}
+
+impl Perturbations {
+    /// No effect at all, for a robot with `n` cables.
+    pub fn none(n: usize) -> Self {
+        Perturbations {
+            stiffness: None,
+            toe: None,
+            sag: None,
+            ratio_sensor: vec![0.0; n],
+            ratio_drive: vec![0.0; n],
+            homing_sensor: vec![0.0; n],
+            homing_drive: vec![0.0; n],
+            frame_anchor: vec![Vector3::zeros(); n],
+            platform_anchor: vec![Vector3::zeros(); n],
+            pulley_radius: vec![0.0; n],
+            swivel_offset: vec![0.0; n],
+            swivel_friction: None,
+            ahrs_misalignment: Matrix3::identity(),
+            ahrs_bias: Vector3::zeros(),
+            ahrs_noise: None,
+            yaw_drift: None,
+            load_cell_offset: vec![0.0; n],
+            load_cell_gain: vec![0.0; n],
+            load_cell_noise: None,
+            tracker_noise: None,
+            creep: None,
+            latency: Vec::new(),
+            tension_noise: Vec::new(),
+            payload: None,
+        }
+    }
+}
+
+/// Context an effect is applied in.
+pub struct ApplyContext<'a> {
+    /// The nominal robot.
+    pub robot: &'a Robot,
+    /// The effect's position in the scenario (its random stream id).
+    pub stream: u64,
+}
+
+/// One unmodelled effect.
+#[typetag::serde(tag = "type")]
+pub trait Effect: fmt::Debug + Send + Sync {
+    /// The dataset channels this effect perturbs on `robot`; every other channel is
+    /// left exactly as without it.
+    fn channels(&self, robot: &Robot) -> Vec<Channel>;
+    /// Its physical origin, one sentence.
+    fn origin(&self) -> &'static str;
+    /// Validates the parameters against the robot and folds them into `p`. The error
+    /// says what is wrong and how to fix it (the caller adds where).
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String>;
+}
+
+fn per_cable<T>(robot: &Robot, v: &[T], key: &str) -> Result<(), String> {
+    if v.len() == robot.cable_count() {
+        Ok(())
+    } else {
+        Err(format!(
+            "`{key}` has {} entries but robot `{}` has {} cables; give one value per cable, in index order",
+            v.len(),
+            robot.name,
+            robot.cable_count()
+        ))
+    }
+}
+
+fn finite(v: &[f64], key: &str) -> Result<(), String> {
+    match v.iter().position(|x| !x.is_finite()) {
+        None => Ok(()),
+        Some(k) => Err(format!(
+            "`{key}[{k}]` is not finite; give a finite value in SI units"
+        )),
+    }
+}
+
+fn nonneg(v: &[f64], key: &str) -> Result<(), String> {
+    finite(v, key)?;
+    match v.iter().position(|&x| x < 0.0) {
+        None => Ok(()),
+        Some(k) => Err(format!(
+            "`{key}[{k}]` = {} is negative; give a value >= 0",
+            v[k]
+        )),
+    }
+}
+
+fn nonzero_cables(robot: &Robot, v: &[f64], f: fn(usize) -> Channel) -> Vec<Channel> {
+    robot
+        .cables
+        .iter()
+        .zip(v)
+        .filter(|(_, x)| **x != 0.0)
+        .map(|(c, _)| f(c.index))
+        .collect()
+}
+
+fn default_false() -> bool {
+    false
+}
+fn default_true() -> bool {
+    true
+}
+
+/// `elasticity`: cables stretch under load.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Elasticity {
+    /// Axial stiffness EA per cable (N).
+    pub stiffness: Vec<f64>,
+    /// Optional toe-region strain per cable (-): the nonlinear stiffness option.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub toe_strain: Option<Vec<f64>>,
+    /// Tension over which the toe region settles, per cable (N).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub toe_tension: Option<Vec<f64>>,
+}
+
+#[typetag::serde(name = "elasticity")]
+impl Effect for Elasticity {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        Channel::physical(robot)
+    }
+    fn origin(&self) -> &'static str {
+        "cables are elastic members: tension = EA/L0 * max(0, l - L0), optionally with the soft toe region of fibre ropes"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.stiffness, "stiffness")?;
+        finite(&self.stiffness, "stiffness")?;
+        if let Some(k) = self.stiffness.iter().position(|&x| x <= 0.0) {
+            return Err(format!(
+                "`stiffness[{k}]` must be positive (EA in N, e.g. 1e5)"
+            ));
+        }
+        p.stiffness = Some(self.stiffness.clone());
+        match (&self.toe_strain, &self.toe_tension) {
+            (None, None) => {}
+            (Some(s), Some(t)) => {
+                per_cable(ctx.robot, s, "toe_strain")?;
+                per_cable(ctx.robot, t, "toe_tension")?;
+                nonneg(s, "toe_strain")?;
+                finite(t, "toe_tension")?;
+                if let Some(k) = t.iter().position(|&x| x <= 0.0) {
+                    return Err(format!("`toe_tension[{k}]` must be positive (N)"));
+                }
+                p.toe = Some(s.iter().copied().zip(t.iter().copied()).collect());
+            }
+            _ => return Err("give both `toe_strain` and `toe_tension`, or neither".into()),
+        }
+        Ok(())
+    }
+}
+
+/// `sag`: cables have weight and hang as elastic catenaries.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Sag {
+    /// Weight per unstretched length per cable (N/m).
+    pub weight_per_length: Vec<f64>,
+}
+
+#[typetag::serde(name = "sag")]
+impl Effect for Sag {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        Channel::physical(robot)
+    }
+    fn origin(&self) -> &'static str {
+        "cable weight makes each cable hang as Irvine's elastic catenary, changing the end forces on the platform"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.weight_per_length, "weight_per_length")?;
+        nonneg(&self.weight_per_length, "weight_per_length")?;
+        p.sag = Some(self.weight_per_length.clone());
+        Ok(())
+    }
+}
+
+/// `transmission_ratio`: the winch's metres per count differ from the nominal ratio.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransmissionRatio {
+    /// Relative ratio error per cable (e.g. 0.014 for +1.4 %).
+    pub errors: Vec<f64>,
+    /// `false` (default): only the length reading is wrong (the reading's change since
+    /// homing is scaled by `1 + error`); `true`: the error is inside the position
+    /// loop (the drive pays out `1 + error` times the commanded change, the reading
+    /// agrees with the command).
+    #[serde(default = "default_false")]
+    pub in_drive: bool,
+}
+
+#[typetag::serde(name = "transmission_ratio")]
+impl Effect for TransmissionRatio {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        if self.in_drive {
+            Channel::physical(robot)
+        } else {
+            nonzero_cables(robot, &self.errors, Channel::Length)
+        }
+    }
+    fn origin(&self) -> &'static str {
+        "the drum/gear kinematics differ from the nominal metres-per-count (the Bologna lab once found 1.4-2.6 %)"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.errors, "errors")?;
+        finite(&self.errors, "errors")?;
+        if let Some(k) = self.errors.iter().position(|&x| x <= -0.5 || x >= 0.5) {
+            return Err(format!(
+                "`errors[{k}]` = {} is not a plausible relative ratio error; give a fraction like 0.02",
+                self.errors[k]
+            ));
+        }
+        let t = if self.in_drive {
+            &mut p.ratio_drive
+        } else {
+            &mut p.ratio_sensor
+        };
+        for (a, b) in t.iter_mut().zip(&self.errors) {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+/// `homing_offset`: the encoder zero set at homing is off by a constant.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HomingOffset {
+    /// Offset per cable (m): reading minus true length change.
+    pub offsets: Vec<f64>,
+    /// As for `transmission_ratio`: `true` puts the offset inside the position loop.
+    #[serde(default = "default_false")]
+    pub in_drive: bool,
+}
+
+#[typetag::serde(name = "homing_offset")]
+impl Effect for HomingOffset {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        if self.in_drive {
+            Channel::physical(robot)
+        } else {
+            nonzero_cables(robot, &self.offsets, Channel::Length)
+        }
+    }
+    fn origin(&self) -> &'static str {
+        "the home pose used to zero the encoders is not exactly where the platform was"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.offsets, "offsets")?;
+        finite(&self.offsets, "offsets")?;
+        let t = if self.in_drive {
+            &mut p.homing_drive
+        } else {
+            &mut p.homing_sensor
+        };
+        for (a, b) in t.iter_mut().zip(&self.offsets) {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+fn vec3s(robot: &Robot, v: &[[f64; 3]], key: &str) -> Result<Vec<Vector3<f64>>, String> {
+    per_cable(robot, v, key)?;
+    let flat: Vec<f64> = v.iter().flatten().copied().collect();
+    finite(&flat, key)?;
+    Ok(v.iter().map(|a| Vector3::new(a[0], a[1], a[2])).collect())
+}
+
+/// `frame_anchor`: the pulleys (frame anchors) are not where the robot file says.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrameAnchorError {
+    /// Position error of D per cable (m, world frame).
+    pub offsets: Vec<[f64; 3]>,
+}
+
+#[typetag::serde(name = "frame_anchor")]
+impl Effect for FrameAnchorError {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        Channel::physical(robot)
+    }
+    fn origin(&self) -> &'static str {
+        "frame-anchor (pulley entry point) positions are known only to the accuracy of the geometric calibration"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        for (a, b) in p
+            .frame_anchor
+            .iter_mut()
+            .zip(vec3s(ctx.robot, &self.offsets, "offsets")?)
+        {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+/// `platform_anchor`: the platform anchors are not where the robot file says.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlatformAnchorError {
+    /// Position error of a' per cable (m, platform frame).
+    pub offsets: Vec<[f64; 3]>,
+}
+
+#[typetag::serde(name = "platform_anchor")]
+impl Effect for PlatformAnchorError {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        Channel::physical(robot)
+    }
+    fn origin(&self) -> &'static str {
+        "platform-anchor positions are known only to the accuracy of the platform's manufacture and calibration"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        for (a, b) in p
+            .platform_anchor
+            .iter_mut()
+            .zip(vec3s(ctx.robot, &self.offsets, "offsets")?)
+        {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+/// `pulley_radius`: the effective pulley radius differs from the nominal one.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PulleyRadiusError {
+    /// Radius error per cable (m), added to the nominal radius.
+    pub errors: Vec<f64>,
+}
+
+#[typetag::serde(name = "pulley_radius")]
+impl Effect for PulleyRadiusError {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        Channel::physical(robot)
+    }
+    fn origin(&self) -> &'static str {
+        "the cable's centre line runs at a radius set by groove wear and cable diameter, not the drawing's"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.errors, "errors")?;
+        finite(&self.errors, "errors")?;
+        for (k, c) in ctx.robot.cables.iter().enumerate() {
+            let r = c.anchor.radius();
+            if self.errors[k] != 0.0 && r == 0.0 {
+                return Err(format!(
+                    "cable {} has a point anchor (no pulley); set `errors[{k}] = 0`",
+                    c.index
+                ));
+            }
+            if r + p.pulley_radius[k] + self.errors[k] <= 0.0 {
+                return Err(format!(
+                    "`errors[{k}]` makes the radius of cable {} non-positive; give an error above -{r} m",
+                    c.index
+                ));
+            }
+        }
+        for (a, b) in p.pulley_radius.iter_mut().zip(&self.errors) {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+/// `swivel_offset`: the swivel encoder's zero is off.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwivelOffset {
+    /// Offset per cable (rad), added to the reading.
+    pub offsets: Vec<f64>,
+}
+
+#[typetag::serde(name = "swivel_offset")]
+impl Effect for SwivelOffset {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        nonzero_cables(robot, &self.offsets, Channel::Swivel)
+    }
+    fn origin(&self) -> &'static str {
+        "the swivel encoder is mounted with its zero not exactly at the pulley frame's i axis"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.offsets, "offsets")?;
+        finite(&self.offsets, "offsets")?;
+        for (a, b) in p.swivel_offset.iter_mut().zip(&self.offsets) {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+/// `swivel_friction`: the pulley sticks within a dead band that widens at low tension.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SwivelFriction {
+    /// Dead-band half-width per cable (rad) as a function of tension: the reported
+    /// angle follows the true one only when they differ by more than `e(tau)`
+    /// (a backlash / play operator).
+    pub envelopes: Vec<Envelope>,
+}
+
+#[typetag::serde(name = "swivel_friction")]
+impl Effect for SwivelFriction {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        robot
+            .cables
+            .iter()
+            .map(|c| Channel::Swivel(c.index))
+            .collect()
+    }
+    fn origin(&self) -> &'static str {
+        "bearing friction and backlash of the swivel axis: a slack cable cannot turn the pulley, so the angle lags"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.envelopes, "envelopes")?;
+        for e in &self.envelopes {
+            e.validate()?;
+        }
+        p.swivel_friction = Some(self.envelopes.clone());
+        Ok(())
+    }
+}
+
+/// `ahrs_misalignment`: the AHRS is mounted rotated on the platform.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AhrsMisalignment {
+    /// Roll, pitch, yaw of the sensor frame in the platform frame (rad).
+    pub rpy: [f64; 3],
+}
+
+#[typetag::serde(name = "ahrs_misalignment")]
+impl Effect for AhrsMisalignment {
+    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+        vec![Channel::Roll, Channel::Pitch, Channel::Yaw]
+    }
+    fn origin(&self) -> &'static str {
+        "the AHRS housing is not aligned with the platform frame: it reports R R_m instead of R"
+    }
+    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        finite(&self.rpy, "rpy")?;
+        p.ahrs_misalignment *= rotation_rpy(self.rpy[0], self.rpy[1], self.rpy[2]);
+        Ok(())
+    }
+}
+
+/// `ahrs_bias`: constant offsets of the AHRS angles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AhrsBias {
+    /// Roll, pitch, yaw bias (rad).
+    pub bias: [f64; 3],
+}
+
+fn axes(v: &[f64; 3]) -> Vec<Channel> {
+    [Channel::Roll, Channel::Pitch, Channel::Yaw]
+        .into_iter()
+        .zip(v)
+        .filter(|(_, x)| **x != 0.0)
+        .map(|(c, _)| c)
+        .collect()
+}
+
+#[typetag::serde(name = "ahrs_bias")]
+impl Effect for AhrsBias {
+    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+        axes(&self.bias)
+    }
+    fn origin(&self) -> &'static str {
+        "gyro and accelerometer biases of the AHRS filter leave constant angle offsets"
+    }
+    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        finite(&self.bias, "bias")?;
+        p.ahrs_bias += Vector3::from(self.bias);
+        Ok(())
+    }
+}
+
+/// `ahrs_noise`: white Gaussian noise on the AHRS angles.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AhrsNoise {
+    /// Standard deviation of roll, pitch, yaw (rad).
+    pub std: [f64; 3],
+}
+
+#[typetag::serde(name = "ahrs_noise")]
+impl Effect for AhrsNoise {
+    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+        axes(&self.std)
+    }
+    fn origin(&self) -> &'static str {
+        "sensor noise of the AHRS (the tension-aware paper's constant StDs 0.30, 0.16, 0.35 deg)"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        nonneg(&self.std, "std")?;
+        p.ahrs_noise = Some((Vector3::from(self.std), ctx.stream));
+        Ok(())
+    }
+}
+
+/// `yaw_drift`: the AHRS yaw (magnetometer-free heading) drifts over time.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct YawDrift {
+    /// Deterministic drift rate (rad/s).
+    pub rate: f64,
+    /// Random-walk intensity (rad/sqrt(s)); 0 for a pure ramp.
+    #[serde(default)]
+    pub random_walk: f64,
+}
+
+#[typetag::serde(name = "yaw_drift")]
+impl Effect for YawDrift {
+    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+        vec![Channel::Yaw]
+    }
+    fn origin(&self) -> &'static str {
+        "integrated gyro bias makes the heading drift when the magnetometer is disturbed or disabled"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        finite(&[self.rate], "rate")?;
+        nonneg(&[self.random_walk], "random_walk")?;
+        p.yaw_drift = Some((self.rate, self.random_walk, ctx.stream));
+        Ok(())
+    }
+}
+
+/// `load_cell_offset`: load-cell zero offsets.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadCellOffset {
+    /// Offset per cable (N).
+    pub offsets: Vec<f64>,
+}
+
+#[typetag::serde(name = "load_cell_offset")]
+impl Effect for LoadCellOffset {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        nonzero_cables(robot, &self.offsets, Channel::Tension)
+    }
+    fn origin(&self) -> &'static str {
+        "load-cell zero drift (temperature, mounting preload)"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.offsets, "offsets")?;
+        finite(&self.offsets, "offsets")?;
+        for (a, b) in p.load_cell_offset.iter_mut().zip(&self.offsets) {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+/// `load_cell_gain`: load-cell sensitivity errors.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadCellGain {
+    /// Relative gain error per cable (reading = (1 + error) tension).
+    pub errors: Vec<f64>,
+}
+
+#[typetag::serde(name = "load_cell_gain")]
+impl Effect for LoadCellGain {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        nonzero_cables(robot, &self.errors, Channel::Tension)
+    }
+    fn origin(&self) -> &'static str {
+        "load-cell calibration factor error and the pulley's deflection geometry"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.errors, "errors")?;
+        finite(&self.errors, "errors")?;
+        for (a, b) in p.load_cell_gain.iter_mut().zip(&self.errors) {
+            *a += b;
+        }
+        Ok(())
+    }
+}
+
+/// `load_cell_noise`: white Gaussian noise on the tensions.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct LoadCellNoise {
+    /// Standard deviation per cable (N).
+    pub std: Vec<f64>,
+}
+
+#[typetag::serde(name = "load_cell_noise")]
+impl Effect for LoadCellNoise {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        nonzero_cables(robot, &self.std, Channel::Tension)
+    }
+    fn origin(&self) -> &'static str {
+        "electrical noise and vibration on the load-cell bridge (IRMA4U: ~5 N accuracy)"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.std, "std")?;
+        nonneg(&self.std, "std")?;
+        p.load_cell_noise = Some((self.std.clone(), ctx.stream));
+        Ok(())
+    }
+}
+
+/// `tracker_noise`: noise of the external ground-truth tracker.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrackerNoise {
+    /// Position standard deviation per axis (m).
+    pub position_std: f64,
+    /// Rotation standard deviation per angle (rad).
+    pub rotation_std: f64,
+}
+
+#[typetag::serde(name = "tracker_noise")]
+impl Effect for TrackerNoise {
+    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+        let mut v = Vec::new();
+        if self.position_std != 0.0 {
+            v.extend((0..3).map(Channel::Truth));
+        }
+        if self.rotation_std != 0.0 {
+            v.extend((3..6).map(Channel::Truth));
+        }
+        v
+    }
+    fn origin(&self) -> &'static str {
+        "the ground truth is itself a measurement (Vicon markers +-0.2 mm, Leica AT960 +-(15 um + 6 um/m))"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        nonneg(
+            &[self.position_std, self.rotation_std],
+            "position_std/rotation_std",
+        )?;
+        p.tracker_noise = Some((self.position_std, self.rotation_std, ctx.stream));
+        Ok(())
+    }
+}
+
+/// How creep starts at homing.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CreepStart {
+    /// The cables were loaded long before homing: creep strain is `J tau_home`.
+    Steady,
+    /// Fresh cables: zero creep strain at homing.
+    Relaxed,
+}
+
+/// `creep`: cables elongate over time under load (Kelvin-Voigt element).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Creep {
+    /// Creep compliance `J` per cable (1/N): steady creep strain per newton.
+    pub compliance: Vec<f64>,
+    /// Retardation time per cable (s).
+    pub retardation_time: Vec<f64>,
+    /// State at homing (default `steady`).
+    #[serde(default = "default_steady")]
+    pub start: CreepStart,
+}
+
+fn default_steady() -> CreepStart {
+    CreepStart::Steady
+}
+
+#[typetag::serde(name = "creep")]
+impl Effect for Creep {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        Channel::physical(robot)
+    }
+    fn origin(&self) -> &'static str {
+        "visco-elastic creep of (fibre) cables: the unstretched length grows with time under load"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        per_cable(ctx.robot, &self.compliance, "compliance")?;
+        per_cable(ctx.robot, &self.retardation_time, "retardation_time")?;
+        nonneg(&self.compliance, "compliance")?;
+        finite(&self.retardation_time, "retardation_time")?;
+        if let Some(k) = self.retardation_time.iter().position(|&t| t <= 0.0) {
+            return Err(format!("`retardation_time[{k}]` must be positive (s)"));
+        }
+        p.creep = Some((
+            self.compliance
+                .iter()
+                .zip(&self.retardation_time)
+                .map(|(&compliance, &retardation_time)| CreepParams {
+                    compliance,
+                    retardation_time,
+                })
+                .collect(),
+            self.start == CreepStart::Steady,
+        ));
+        Ok(())
+    }
+}
+
+/// `latency`: a channel group is reported late (sample-and-hold of older values).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Latency {
+    /// The delayed channel group.
+    pub channel: ChannelGroup,
+    /// Delay (s).
+    pub delay: f64,
+}
+
+#[typetag::serde(name = "latency")]
+impl Effect for Latency {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        if self.delay > 0.0 {
+            self.channel.channels(robot)
+        } else {
+            Vec::new()
+        }
+    }
+    fn origin(&self) -> &'static str {
+        "bus and filter delays: a sensor's value is reported some time after it was true"
+    }
+    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        nonneg(&[self.delay], "delay")?;
+        p.latency.push((self.channel, self.delay));
+        Ok(())
+    }
+}
+
+/// `tension_noise`: noise whose bound follows a tension-dependent envelope.
+///
+/// Distribution: uniform in `[-e(tau), e(tau)]` with `tau` the true tension of the
+/// cable, so the per-bin peaks of `|error|` recover `e(tau)` (the tension-aware paper's
+/// identification keeps the maximum error per tension bin).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TensionNoise {
+    /// The channel group: `length`, `swivel` or `laser`.
+    pub channel: ChannelGroup,
+    /// Envelope per cable (m for lengths and lasers, rad for swivel angles).
+    pub envelopes: Vec<Envelope>,
+}
+
+#[typetag::serde(name = "tension_noise")]
+impl Effect for TensionNoise {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        self.channel.channels(robot)
+    }
+    fn origin(&self) -> &'static str {
+        "at low tension, sag and backlash degrade cable-length and swivel-angle readings (the tension-aware paper)"
+    }
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        if !matches!(
+            self.channel,
+            ChannelGroup::Length | ChannelGroup::Swivel | ChannelGroup::Laser
+        ) {
+            return Err("`channel` must be `length`, `swivel` or `laser`".into());
+        }
+        per_cable(ctx.robot, &self.envelopes, "envelopes")?;
+        for e in &self.envelopes {
+            e.validate()?;
+        }
+        p.tension_noise.push(TensionNoiseParams {
+            group: self.channel,
+            envelopes: self.envelopes.clone(),
+            stream: ctx.stream,
+        });
+        Ok(())
+    }
+}
+
+/// `payload`: a mass added to the platform.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Payload {
+    /// Mass (kg).
+    pub mass: f64,
+    /// Centre of gravity in the platform frame (m).
+    pub center_of_gravity: [f64; 3],
+    /// `true` (default): added after homing, as in the DCLM experiment.
+    #[serde(default = "default_true")]
+    pub after_homing: bool,
+}
+
+#[typetag::serde(name = "payload")]
+impl Effect for Payload {
+    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+        let mut v = Channel::physical(robot);
+        v.push(Channel::Payload);
+        v
+    }
+    fn origin(&self) -> &'static str {
+        "an external load on the platform (the DCLM experiment's 73 kg) changes every tension and stretches the cables"
+    }
+    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+        nonneg(&[self.mass], "mass")?;
+        finite(&self.center_of_gravity, "center_of_gravity")?;
+        if p.payload.is_some() {
+            return Err("a scenario takes one `payload` effect; merge them into one".into());
+        }
+        p.payload = Some(PayloadParams {
+            mass: self.mass,
+            center_of_gravity: Vector3::from(self.center_of_gravity),
+            after_homing: self.after_homing,
+        });
+        Ok(())
+    }
+}
+
+/// Every type tag, in the order.
+pub const TAGS: [&str; 21] = [
+    "elasticity",
+    "sag",
+    "transmission_ratio",
+    "homing_offset",
+    "frame_anchor",
+    "platform_anchor",
+    "pulley_radius",
+    "swivel_offset",
+    "swivel_friction",
+    "ahrs_misalignment",
+    "ahrs_bias",
+    "ahrs_noise",
+    "yaw_drift",
+    "load_cell_offset",
+    "load_cell_gain",
+    "load_cell_noise",
+    "tracker_noise",
+    "creep",
+    "latency",
+    "tension_noise",
+    "payload",
+];

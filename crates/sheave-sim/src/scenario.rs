@@ -1,0 +1,224 @@
+//! Scenarios: a TOML file under `models/scenarios/` listing the effects that make the
+//! simulated machine differ from the simple model.
+//!
+//! ```toml
+//! name = "irma4u-ratio"
+//! description = "winch 1 transmission ratio 1.4 % off"
+//! [homing]                  # optional
+//! tension_target = 800.0    # N, over-constrained robots only
+//! [[effect]]
+//! type = "transmission_ratio"
+//! errors = [0.014, 0.0, 0.0, 0.0]
+//! ```
+//!
+//! The nominal scenario has no `[[effect]]` at all: inextensible, weightless cables and
+//! perfect sensors.
+
+use crate::effects::{ApplyContext, Effect, Perturbations};
+use crate::error::SimError;
+use serde::{Deserialize, Serialize};
+use sheave_model::Robot;
+use sheave_model::description::line_column;
+use std::path::Path;
+
+/// Homing options.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Homing {
+    /// Target tension of the tension distribution applied at homing on an
+    /// over-constrained robot (N); default: the middle of each cable's limits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tension_target: Option<f64>,
+}
+
+/// A scenario: named list of effects.
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name.
+    pub name: String,
+    /// What it is for.
+    #[serde(default)]
+    pub description: String,
+    /// Homing options.
+    #[serde(default)]
+    pub homing: Homing,
+    /// The effects, in file order.
+    #[serde(default, rename = "effect")]
+    pub effects: Vec<Box<dyn Effect>>,
+    /// Where each effect is, for error messages (`file:line:column`).
+    #[serde(skip)]
+    pub locations: Vec<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    name: String,
+    #[serde(default)]
+    description: String,
+    #[serde(default)]
+    homing: Homing,
+    #[serde(default, rename = "effect")]
+    effects: Vec<toml::Spanned<Box<dyn Effect>>>,
+}
+
+impl Scenario {
+    /// The nominal scenario: no effect.
+    pub fn nominal() -> Scenario {
+        Scenario {
+            name: "nominal".into(),
+            description: "no effect and no noise".into(),
+            homing: Homing::default(),
+            effects: Vec::new(),
+            locations: Vec::new(),
+        }
+    }
+
+    /// A scenario from effects built in code (their locations are "effect k").
+    pub fn from_effects(name: &str, effects: Vec<Box<dyn Effect>>) -> Scenario {
+        let locations = (0..effects.len())
+            .map(|k| format!("scenario `{name}`, effect {}", k + 1))
+            .collect();
+        Scenario {
+            name: name.into(),
+            description: String::new(),
+            homing: Homing::default(),
+            effects,
+            locations,
+        }
+    }
+
+    /// Reads a scenario file.
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, SimError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            SimError::new(
+                &file,
+                format!("cannot read the scenario file: {e}"),
+                "check the path; shipped scenarios are in models/scenarios/",
+            )
+        })?;
+        Scenario::from_toml_str(&text, &file)
+    }
+
+    /// Parses a scenario; `file` names it in errors.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, SimError> {
+        let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
+            let (line, col) = e
+                .span()
+                .map(|s| line_column(text, s.start))
+                .unwrap_or((0, 0));
+            let msg = e.message().trim().replace('\n', " ");
+            let hint = if msg.contains("unknown variant")
+                || msg.contains("unknown") && msg.contains("type")
+            {
+                format!(
+                    "use one of the effect types: {}",
+                    crate::effects::TAGS.join(", ")
+                )
+            } else if msg.contains("missing field") {
+                "add the key; docs/simulator.md lists each effect's parameters".to_string()
+            } else {
+                "correct the TOML at that place (docs/simulator.md documents the scenario format)"
+                    .to_string()
+            };
+            SimError::new(format!("{file}:{line}:{col}"), msg, hint)
+        })?;
+        let mut effects = Vec::with_capacity(raw.effects.len());
+        let mut locations = Vec::with_capacity(raw.effects.len());
+        for s in raw.effects {
+            let (line, col) = line_column(text, s.span().start);
+            locations.push(format!("{file}:{line}:{col}"));
+            effects.push(s.into_inner());
+        }
+        Ok(Scenario {
+            name: raw.name,
+            description: raw.description,
+            homing: raw.homing,
+            effects,
+            locations,
+        })
+    }
+
+    /// Validates every effect against `robot` and folds them into [`Perturbations`].
+    pub fn perturbations(&self, robot: &Robot) -> Result<Perturbations, SimError> {
+        let mut p = Perturbations::none(robot.cable_count());
+        for (k, e) in self.effects.iter().enumerate() {
+            let ctx = ApplyContext {
+                robot,
+                stream: k as u64 + 1,
+            };
+            e.apply(&ctx, &mut p).map_err(|msg| {
+                let loc = self
+                    .locations
+                    .get(k)
+                    .cloned()
+                    .unwrap_or_else(|| format!("effect {}", k + 1));
+                let (what, fix) = match msg.split_once("; ") {
+                    Some((a, b)) => (a.to_string(), b.to_string()),
+                    None => (
+                        msg.clone(),
+                        "see docs/simulator.md for the effect's parameters".to_string(),
+                    ),
+                };
+                SimError::new(loc, format!("effect `{}`: {what}", e.typetag_name()), fix)
+            })?;
+        }
+        if let Some(t) = self.homing.tension_target
+            && !(t.is_finite() && t > 0.0)
+        {
+            return Err(SimError::new(
+                format!("scenario `{}`", self.name),
+                format!("homing.tension_target = {t} is not a positive tension"),
+                "give a tension in N inside the cables' limits",
+            ));
+        }
+        Ok(p)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn irma() -> Robot {
+        Robot::load(format!(
+            "{}/../../robots/irma4u.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap()
+    }
+
+    #[test]
+    fn parses_effects_and_locates_errors() {
+        let text = "name = \"t\"\n[[effect]]\ntype = \"transmission_ratio\"\nerrors = [0.014, 0.0, 0.0, 0.0]\n[[effect]]\ntype = \"ahrs_bias\"\nbias = [0.0, 0.01, 0.0]\n";
+        let s = Scenario::from_toml_str(text, "t.toml").unwrap();
+        assert_eq!(s.effects.len(), 2);
+        assert_eq!(s.effects[0].typetag_name(), "transmission_ratio");
+        let p = s.perturbations(&irma()).unwrap();
+        assert_eq!(p.ratio_sensor, vec![0.014, 0.0, 0.0, 0.0]);
+        assert_eq!(p.ahrs_bias.y, 0.01);
+
+        let bad =
+            "name = \"t\"\n[[effect]]\ntype = \"transmission_ratio\"\nerrors = [0.014, 0.0]\n";
+        let e = Scenario::from_toml_str(bad, "b.toml")
+            .unwrap()
+            .perturbations(&irma())
+            .unwrap_err();
+        let line = e.to_string();
+        assert!(
+            line.starts_with("b.toml:2:1: effect `transmission_ratio`: `errors` has 2 entries"),
+            "{line}"
+        );
+        assert!(line.contains("fix:") && !line.contains('\n'));
+
+        let unknown = "name = \"t\"\n[[effect]]\ntype = \"magic\"\n";
+        let e = Scenario::from_toml_str(unknown, "u.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("u.toml:"), "{e}");
+        assert!(e.contains("elasticity") && e.contains("payload"), "{e}");
+    }
+}
