@@ -128,19 +128,19 @@ impl ChannelSet {
                 hint: hint.to_string(),
             }
         };
-        if let Some(r) = &raw.robot {
-            if r.get_ref() != &robot.name {
-                return Err(at(
-                    r.span(),
-                    "robot".into(),
-                    format!(
-                        "the file is for robot `{}`, but the robot given is `{}`",
-                        r.get_ref(),
-                        robot.name
-                    ),
-                    "pass the matching robot file, or change `robot`",
-                ));
-            }
+        if let Some(r) = &raw.robot
+            && r.get_ref() != &robot.name
+        {
+            return Err(at(
+                r.span(),
+                "robot".into(),
+                format!(
+                    "the file is for robot `{}`, but the robot given is `{}`",
+                    r.get_ref(),
+                    robot.name
+                ),
+                "pass the matching robot file, or change `robot`",
+            ));
         }
         let mut set = ChannelSet {
             specs: Vec::new(),

@@ -274,10 +274,11 @@ impl Dataset {
     /// `segment` column), as row ranges.
     pub fn segments(&self) -> Vec<std::ops::Range<usize>> {
         let Some(c) = self.column("segment") else {
+            let whole = 0..self.len();
             return if self.is_empty() {
-                vec![]
+                Vec::new()
             } else {
-                vec![0..self.len()]
+                std::iter::once(whole).collect()
             };
         };
         let mut out = Vec::new();

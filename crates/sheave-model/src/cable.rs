@@ -174,15 +174,25 @@ impl SwivelPulley {
         let sigma = rj.atan2(ri);
         let (sin_s, cos_s) = (rj / s, ri / s);
         let u = self.i * cos_s + self.j * sin_s;
-        let hs = h / s;
-        let psi = 2.0 * (hs + (hs * hs + 1.0 - 2.0 * r / s).sqrt()).atan();
+        // psi = 2 atan(h/s + sqrt((h/s)^2 + 1 - 2r/s)); the root is sqrt(gap)/s, so reuse
+        // `gap` (recomputing it rounds differently and can go negative just outside the
+        // circle), and for h < 0 use (h + root)/s = (s - 2r)/(root - h), free of the
+        // cancellation; both denominators are positive once gap > 0.
+        let root = gap.sqrt();
+        let psi = 2.0
+            * if h >= 0.0 {
+                (h + root) / s
+            } else {
+                (s - 2.0 * r) / (root - h)
+            }
+            .atan();
         let beta = PI - psi;
         let (sin_p, cos_p) = psi.sin_cos();
         let center = self.d + u * r;
         let n = u * cos_p + self.k * sin_p;
         let exit_point = center + n * r;
         let direction = u * sin_p - self.k * cos_p;
-        let straight = gap.sqrt();
+        let straight = root;
         let straight_gradient = (self.k * h + u * (s - r)) / straight;
         let swivel_gradient = (self.j * cos_s - self.i * sin_s) / s;
         Ok(CableState {

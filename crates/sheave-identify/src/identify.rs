@@ -1,0 +1,407 @@
+//! Error samples at the ground-truth pose (the tension-aware paper's Eq. 11) and the
+//! identification of every channel's error models.
+
+use crate::fit::{Bins, Fit, bin_peaks, fit_inverse, fit_linear, fit_polynomial, kde_weights};
+use serde::Serialize;
+use sheave_estimate::{Dataset, DatasetError};
+use sheave_model::{Pose, PoseVector, Robot, wrap_angle};
+
+/// What a channel measures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Quantity {
+    /// Encoder cable length (m).
+    CableLength,
+    /// Swivel angle (rad).
+    SwivelAngle,
+    /// AHRS roll, pitch or yaw (rad), axis 0..3.
+    Ahrs(usize),
+}
+
+impl Quantity {
+    /// The channel type name of the error-model files.
+    pub fn channel_type(self) -> &'static str {
+        match self {
+            Quantity::CableLength => "cable_length",
+            Quantity::SwivelAngle => "swivel_angle",
+            Quantity::Ahrs(0) => "ahrs_roll",
+            Quantity::Ahrs(1) => "ahrs_pitch",
+            Quantity::Ahrs(_) => "ahrs_yaw",
+        }
+    }
+
+    /// SI unit.
+    pub fn unit(self) -> &'static str {
+        match self {
+            Quantity::CableLength => "m",
+            _ => "rad",
+        }
+    }
+}
+
+/// Error samples of one channel: `|z - h(zeta_gt)|` and the cable's tension.
+#[derive(Clone, Debug, Serialize)]
+pub struct ErrorSamples {
+    /// Channel label (`l_1`, `sigma_2`, `roll`, ...).
+    pub label: String,
+    /// Cable (1-based) for cable channels.
+    pub cable: Option<usize>,
+    /// What is measured.
+    pub quantity: Quantity,
+    /// Signed errors `z - h(zeta_gt)` (wrapped for angles).
+    pub signed: Vec<f64>,
+    /// Tensions (N); empty for AHRS channels.
+    pub tau: Vec<f64>,
+}
+
+/// Computes the error samples of every cable-length, swivel-angle and AHRS channel
+/// whose columns are in `rows` of the dataset. Needs `gt_*`; a cable channel needs its
+/// `tau_<i>`. Every empty or unusable cell is an error naming row and column.
+pub fn error_samples(
+    robot: &Robot,
+    data: &Dataset,
+    rows: &[usize],
+) -> Result<Vec<ErrorSamples>, DatasetError> {
+    let gt = data.pose_columns("gt_").ok_or_else(|| {
+        data.missing_column(
+            "gt_x",
+            "error identification (Eq. 11 needs the ground-truth pose gt_x ... gt_yaw)",
+        )
+    })?;
+    let mut out = Vec::new();
+    let mut cols = Vec::new();
+    for c in &robot.cables {
+        for (q, name) in [
+            (Quantity::CableLength, format!("l_{}", c.index)),
+            (Quantity::SwivelAngle, format!("sigma_{}", c.index)),
+        ] {
+            if let Some(col) = data.column(&name) {
+                if q == Quantity::SwivelAngle && c.anchor.radius() == 0.0 {
+                    continue;
+                }
+                let tc = format!("tau_{}", c.index);
+                let tcol = data.column(&tc).ok_or_else(|| {
+                    data.missing_column(&tc, &format!("the error samples of `{name}`"))
+                })?;
+                cols.push((q, Some(c.index), col, Some(tcol)));
+                out.push(ErrorSamples {
+                    label: name,
+                    cable: Some(c.index),
+                    quantity: q,
+                    signed: Vec::new(),
+                    tau: Vec::new(),
+                });
+            }
+        }
+    }
+    for (axis, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
+        if let Some(col) = data.column(name) {
+            cols.push((Quantity::Ahrs(axis), None, col, None));
+            out.push(ErrorSamples {
+                label: name.to_string(),
+                cable: None,
+                quantity: Quantity::Ahrs(axis),
+                signed: Vec::new(),
+                tau: Vec::new(),
+            });
+        }
+    }
+    for &row in rows {
+        let gv = PoseVector::from_fn(|k, _| data.value(row, gt[k]));
+        if let Some(k) = (0..6).find(|&k| gv[k].is_nan()) {
+            return Err(data.error_at(
+                row,
+                Some(gt[k]),
+                "the ground-truth cell is empty".into(),
+                "fill it, or leave this row out of the identification data",
+            ));
+        }
+        let pose = Pose::from_vector(&gv);
+        let states = robot.inverse_kinematics(&pose).map_err(|e| {
+            data.error_at(
+                row,
+                Some(gt[0]),
+                format!("at the ground-truth pose: {e}"),
+                "check the ground truth and the robot geometry",
+            )
+        })?;
+        for ((q, cable, col, tcol), s) in cols.iter().zip(out.iter_mut()) {
+            let z = data.value(row, *col);
+            if z.is_nan() {
+                return Err(data.error_at(
+                    row,
+                    Some(*col),
+                    "the measurement cell is empty".into(),
+                    "fill it, or leave this row out",
+                ));
+            }
+            let e = match (q, cable) {
+                (Quantity::CableLength, Some(c)) => z - states[c - 1].length,
+                (Quantity::SwivelAngle, Some(c)) => {
+                    wrap_angle(z - states[c - 1].swivel_angle.unwrap_or(0.0))
+                }
+                (Quantity::Ahrs(a), _) => wrap_angle(z - gv[3 + a]),
+                _ => unreachable!("cable channels carry their cable"),
+            };
+            s.signed.push(e);
+            if let Some(tc) = tcol {
+                let tau = data.value(row, *tc);
+                if tau.is_nan() {
+                    return Err(data.error_at(
+                        row,
+                        Some(*tc),
+                        "the tension cell is empty".into(),
+                        "fill it, or leave this row out",
+                    ));
+                }
+                s.tau.push(tau);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// Options of the identification.
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct Options {
+    /// Tension bin width (N); the paper uses 1 N.
+    pub bin: f64,
+    /// Degree of the polynomial model.
+    pub degree: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            bin: 1.0,
+            degree: 2,
+        }
+    }
+}
+
+/// Everything identified for one channel.
+#[derive(Clone, Debug, Serialize)]
+pub struct ChannelModels {
+    /// The samples.
+    pub samples: ErrorSamples,
+    /// Standard deviation of the signed errors (the `constant` model).
+    pub std: f64,
+    /// Bin peaks (cable channels).
+    pub bins: Option<Bins>,
+    /// Density weight of each bin.
+    pub weights: Vec<f64>,
+    /// KDE bandwidth (N).
+    pub bandwidth: f64,
+    /// `linear` fit.
+    pub linear: Option<Fit>,
+    /// `inverse` fit.
+    pub inverse: Option<Fit>,
+    /// `polynomial` fit.
+    pub polynomial: Option<Fit>,
+    /// Smallest error the tension models give: the smallest bin peak.
+    pub floor: f64,
+}
+
+/// Identifies constant, linear, inverse and polynomial models of every channel.
+pub fn identify(samples: Vec<ErrorSamples>, opt: &Options) -> Vec<ChannelModels> {
+    samples
+        .into_iter()
+        .map(|s| {
+            let n = s.signed.len().max(1) as f64;
+            let mean = s.signed.iter().sum::<f64>() / n;
+            let std = (s.signed.iter().map(|e| (e - mean).powi(2)).sum::<f64>()
+                / (n - 1.0).max(1.0))
+            .sqrt();
+            if s.tau.is_empty() {
+                return ChannelModels {
+                    samples: s,
+                    std,
+                    bins: None,
+                    weights: vec![],
+                    bandwidth: 0.0,
+                    linear: None,
+                    inverse: None,
+                    polynomial: None,
+                    floor: std,
+                };
+            }
+            let abs: Vec<f64> = s.signed.iter().map(|e| e.abs()).collect();
+            let bins = bin_peaks(&s.tau, &abs, opt.bin);
+            let (weights, bandwidth) = kde_weights(&s.tau, &bins.tau);
+            let floor = bins
+                .peak
+                .iter()
+                .cloned()
+                .filter(|&p| p > 0.0)
+                .fold(f64::INFINITY, f64::min);
+            let floor = if floor.is_finite() { floor } else { 1e-9 };
+            ChannelModels {
+                linear: fit_linear(&bins, &weights),
+                inverse: fit_inverse(&bins, &weights),
+                polynomial: fit_polynomial(&bins, &weights, opt.degree),
+                samples: s,
+                std,
+                bins: Some(bins),
+                weights,
+                bandwidth,
+                floor,
+            }
+        })
+        .collect()
+}
+
+/// The model kinds written as files.
+pub const KINDS: [&str; 4] = ["constant", "linear", "inverse", "polynomial"];
+
+fn g(x: f64) -> String {
+    format!("{x:.6e}")
+}
+
+/// The error-model file (TOML, SI) of one kind: tension models for cable channels,
+/// constants for the AHRS (and for any channel whose fit failed, with a comment).
+pub fn model_file(
+    robot: &Robot,
+    models: &[ChannelModels],
+    kind: &str,
+    opt: &Options,
+    source: &str,
+) -> String {
+    let mut s = format!(
+        "# Error models identified by `sheave fit-errors` from {source}\n# kind: {kind}; bins of {} N, bin peaks fitted by KDE-weighted least squares.\n# SI units: m for cable lengths, rad for angles, N for tensions.\nrobot = \"{}\"\ndescription = \"{kind} error models identified from {source}\"\n",
+        opt.bin, robot.name
+    );
+    for m in models {
+        let q = m.samples.quantity;
+        let measure = match m.samples.cable {
+            Some(c) => format!("{{ type = \"{}\", cable = {c} }}", q.channel_type()),
+            None => format!("{{ type = \"{}\" }}", q.channel_type()),
+        };
+        let constant = format!("{{ type = \"constant\", std = {} }}", g(m.std.max(1e-12)));
+        let (error, comment) = match (kind, m.bins.is_some()) {
+            (_, false) | ("constant", _) => (
+                constant,
+                format!("std of {} samples", m.samples.signed.len()),
+            ),
+            ("linear", true) => match &m.linear {
+                Some(f) => (
+                    format!(
+                        "{{ type = \"linear\", a = {}, b = {}, floor = {} }}",
+                        g(f.coefficients[0]),
+                        g(f.coefficients[1]),
+                        g(m.floor)
+                    ),
+                    quality(f),
+                ),
+                None => (constant, "linear fit failed: constant std instead".into()),
+            },
+            ("inverse", true) => match &m.inverse {
+                Some(f) => (
+                    format!(
+                        "{{ type = \"inverse\", c = {}, d = {}, floor = {} }}",
+                        g(f.coefficients[0]),
+                        g(f.coefficients[1]),
+                        g(m.floor)
+                    ),
+                    quality(f),
+                ),
+                None => (constant, "inverse fit failed: constant std instead".into()),
+            },
+            (_, true) => match &m.polynomial {
+                Some(f) => (
+                    format!(
+                        "{{ type = \"polynomial\", coefficients = [{}], floor = {} }}",
+                        f.coefficients
+                            .iter()
+                            .map(|c| g(*c))
+                            .collect::<Vec<_>>()
+                            .join(", "),
+                        g(m.floor)
+                    ),
+                    quality(f),
+                ),
+                None => (
+                    constant,
+                    "polynomial fit failed: constant std instead".into(),
+                ),
+            },
+        };
+        s += &format!(
+            "\n# {}: {comment}\n[[channel]]\nmeasure = {measure}\nerror = {error}\n",
+            m.samples.label
+        );
+    }
+    s
+}
+
+fn quality(f: &Fit) -> String {
+    let mut q = format!("RMSE {:.3e}, R^2 {:.3} on the bin peaks", f.rmse, f.r2);
+    if let Some(n) = &f.note {
+        q += &format!("; note: {n}");
+    }
+    q
+}
+
+/// The paper's Table 1 (cm and degrees, as the paper prints it) for the cable channels,
+/// plus the AHRS constants.
+pub fn table1(models: &[ChannelModels]) -> String {
+    let mut s = String::new();
+    for (q, head, scale, u) in [
+        (
+            Quantity::CableLength,
+            "Cable-length error models",
+            100.0,
+            "cm",
+        ),
+        (
+            Quantity::SwivelAngle,
+            "Swivel-angle error models",
+            180.0 / std::f64::consts::PI,
+            "deg",
+        ),
+    ] {
+        s += &format!(
+            "{head} [{u}]:\n{:<6} {:>10}  {:<28} {:<28}\n",
+            "cable", "StD", "linear", "inverse"
+        );
+        for m in models.iter().filter(|m| m.samples.quantity == q) {
+            let lin = m
+                .linear
+                .as_ref()
+                .map(|f| {
+                    format!(
+                        "{:.4} - {:.4} tau",
+                        f.coefficients[0] * scale,
+                        -f.coefficients[1] * scale
+                    )
+                })
+                .unwrap_or_else(|| "-".into());
+            let inv = m
+                .inverse
+                .as_ref()
+                .map(|f| {
+                    format!(
+                        "{:.4} + {:.4}/tau",
+                        f.coefficients[1] * scale,
+                        f.coefficients[0] * scale
+                    )
+                })
+                .unwrap_or_else(|| "-".into());
+            s += &format!(
+                "{:<6} {:>10.4}  {:<28} {:<28}\n",
+                m.samples.cable.unwrap_or(0),
+                m.std * scale,
+                lin,
+                inv
+            );
+        }
+    }
+    let ahrs: Vec<String> = models
+        .iter()
+        .filter(|m| matches!(m.samples.quantity, Quantity::Ahrs(_)))
+        .map(|m| format!("e_{} = {:.3} deg", m.samples.label, m.std.to_degrees()))
+        .collect();
+    if !ahrs.is_empty() {
+        s += &format!("AHRS constant StDs: {}\n", ahrs.join(", "));
+    }
+    s
+}
