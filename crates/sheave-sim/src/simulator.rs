@@ -143,6 +143,32 @@ impl Simulator {
     /// performs the homing procedure.
     pub fn new(robot: &Robot, scenario: &Scenario, seed: u64) -> Result<Simulator, SimError> {
         let pert = scenario.perturbations(robot)?;
+        if pert.sag.is_some() && pert.stiffness.is_none() {
+            return Err(SimError::new(
+                format!("scenario `{}`", scenario.name),
+                "the `sag` effect needs elastic cables: an inextensible heavy cable cannot span its own length",
+                "add an `elasticity` effect to the scenario",
+            ));
+        }
+        let mismatch = pert
+            .frame_anchor
+            .iter()
+            .chain(&pert.platform_anchor)
+            .any(|v| v.norm() != 0.0)
+            || pert
+                .pulley_radius
+                .iter()
+                .chain(&pert.ratio_drive)
+                .chain(&pert.homing_drive)
+                .any(|&v| v != 0.0)
+            || pert.creep.is_some();
+        if mismatch && pert.stiffness.is_none() {
+            return Err(SimError::new(
+                format!("scenario `{}`", scenario.name),
+                "the machine differs from the model (geometry, drive or creep effects) but its cables are inextensible: the statics would be ill-posed (IRMA4U's stiff yaw mode turns a 2 mm mismatch into ~10 deg of yaw and two slack cables)",
+                "add an `elasticity` effect (the robot file's EA values are plausible)",
+            ));
+        }
         let target = scenario.homing.tension_target;
         let mut nominal = Machine::rigid(robot);
         nominal.tension_target = target;

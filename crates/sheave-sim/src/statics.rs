@@ -667,7 +667,16 @@ fn forward_statics_unchecked(
                 v
             }
             None => {
-                // No descent along the Newton direction: regularise and retry.
+                // No descent along the Newton direction. Within 1000 times the
+                // tolerance this is round-off (catenary and pulley evaluations are
+                // accurate to ~1e-14 relative): accept the iterate.
+                if consistent
+                    && asm.force_res <= 1e3 * ftol
+                    && asm.length_res <= 1e3 * opts.length_tolerance
+                {
+                    break;
+                }
+                // Otherwise regularise and retry.
                 mu = if mu == 0.0 { 1e-6 * weight } else { mu * 10.0 };
                 if mu > 1e6 * weight {
                     return Err(StaticsError::NoEquilibrium {
@@ -849,7 +858,13 @@ fn primal_newton(
         for _ in 0..40 {
             let xn = x + d * alpha;
             match primal_eval(m, l0, &xn) {
-                Ok(pn) if pn.energy <= p.energy + 1e-4 * alpha * slope => {
+                // Armijo on the energy while its decrease is resolvable; below the
+                // energy's round-off, a decrease of the gradient residual decides.
+                Ok(pn)
+                    if (pn.energy <= p.energy + 1e-4 * alpha * slope
+                        && p.energy - pn.energy > 1e-13 * (1.0 + p.energy.abs()))
+                        || pn.gradient.amax() < (1.0 - 0.5 * alpha) * p.gradient.amax() =>
+                {
                     accepted = Some((xn, pn));
                     break;
                 }

@@ -328,14 +328,16 @@ impl TrajectorySource {
                             orientation[1],
                             orientation[2],
                         );
-                        let settle_n = (settle / settle_step).ceil() as usize;
-                        for k in 1..=settle_n {
+                        // Settling steps strictly before the first recorded sample at t + settle.
+                        let mut k = 1;
+                        while (k as f64) * settle_step < *settle - 1e-9 {
                             steps.push(Step {
-                                t: t + (k as f64 * settle_step).min(*settle),
+                                t: t + k as f64 * settle_step,
                                 pose,
                                 segment: pose_id,
                                 record: false,
                             });
+                            k += 1;
                         }
                         t += settle;
                         let rec_n = ((record / sample_period).round() as usize).max(1);
@@ -618,7 +620,7 @@ mod tests {
         let s = src.steps(&robot, None).unwrap();
         let rec: Vec<&Step> = s.iter().filter(|s| s.record).collect();
         assert_eq!(rec.len(), 12);
-        assert_eq!(s.len(), 12 + 6 * 2);
+        assert_eq!(s.len(), 12 + 6); // one settling step (t + 5 s) per pose
         // Serpentine: the second row starts at x = 1.
         assert_eq!(rec[6].pose[0], 1.0);
         assert!((rec[1].t - 10.5).abs() < 1e-12);

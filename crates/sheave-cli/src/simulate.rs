@@ -1,0 +1,85 @@
+//! `sheave simulate`: runs the physics simulator (sheave-sim) on a robot, a scenario
+//! and a trajectory, and writes the dataset CSV and, optionally, the truth TOML.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use sheave_model::Robot;
+use sheave_sim::{Scenario, Simulator, TrajectorySource, Truth};
+use std::io::{BufWriter, IsTerminal, Write};
+use std::path::PathBuf;
+
+/// Arguments of `sheave simulate`.
+#[derive(clap::Args, Debug)]
+pub struct SimulateArgs {
+    /// Robot description (robots/*.toml).
+    #[arg(long)]
+    pub robot: PathBuf,
+    /// Scenario: the effects to switch on (models/scenarios/*.toml).
+    #[arg(long)]
+    pub scenario: PathBuf,
+    /// Trajectory (models/trajectories/*.toml).
+    #[arg(long)]
+    pub trajectory: PathBuf,
+    /// Write at most this many samples.
+    #[arg(long)]
+    pub samples: Option<usize>,
+    /// Random seed (same seed, same bytes).
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Output dataset (CSV, conventions.md format).
+    #[arg(short = 'o', long = "output")]
+    pub output: PathBuf,
+    /// Output truth file (TOML): every effect with its parameters, and the homing.
+    #[arg(long)]
+    pub truth: Option<PathBuf>,
+}
+
+fn bar(len: u64) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(len);
+    if let Ok(style) = ProgressStyle::with_template("simulating [{bar:40}] {pos}/{len} steps ({eta})") {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb
+}
+
+/// Runs the subcommand. The error is one line: what, where, how to fix.
+pub fn run(args: &SimulateArgs) -> Result<(), String> {
+    let robot = Robot::load(&args.robot).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
+    let traj = TrajectorySource::load(&args.trajectory).map_err(|e| e.to_string())?;
+    if args.samples == Some(0) {
+        return Err("--samples 0: no sample would be written; fix: give a positive --samples or omit it".into());
+    }
+    let steps = traj.steps(&robot, args.samples).map_err(|e| e.to_string())?;
+    let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| e.to_string())?;
+    let pb = bar(steps.len() as u64);
+    let label = args.trajectory.display().to_string();
+    let ds = sim
+        .run(&steps, &label, &mut |done, _| pb.set_position(done as u64))
+        .map_err(|e| e.to_string())?;
+    pb.finish_and_clear();
+    let out = &args.output;
+    let file = std::fs::File::create(out)
+        .map_err(|e| format!("{}: cannot create the dataset file: {e}; fix: check the directory exists and is writable", out.display()))?;
+    let mut w = BufWriter::new(file);
+    ds.write_csv(&mut w)
+        .and_then(|_| w.flush())
+        .map_err(|e| format!("{}: cannot write the dataset: {e}; fix: check the disk space and permissions", out.display()))?;
+    if let Some(tp) = &args.truth {
+        let truth = Truth {
+            robot: robot.name.clone(),
+            scenario: scenario.name.clone(),
+            trajectory: label.clone(),
+            seed: args.seed,
+            samples: ds.rows.len(),
+            homing: sim.homing().clone(),
+            effect: &scenario.effects,
+        };
+        let text = truth.to_toml().map_err(|e| format!("{}: {e}; fix: report this as a bug", tp.display()))?;
+        std::fs::write(tp, text)
+            .map_err(|e| format!("{}: cannot write the truth file: {e}; fix: check the directory exists and is writable", tp.display()))?;
+    }
+    Ok(())
+}
