@@ -1,9 +1,13 @@
 //! `sheave`: pose estimation and simulation of cable-driven parallel robots from the
 //! command line. Every error is one line on stderr and exit code 2.
 
+mod bench;
 mod check;
 mod estimate;
+mod fit_errors;
 mod progress;
+mod reproduce;
+mod simulate;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -23,6 +27,15 @@ enum Command {
     Check(check::CheckArgs),
     /// Estimate platform poses from a logged dataset.
     Estimate(estimate::EstimateArgs),
+    /// Identify tension-dependent error models (constant, linear, inverse, polynomial)
+    /// from a dataset with ground truth.
+    FitErrors(fit_errors::FitErrorsArgs),
+    /// Simulate a robot along a trajectory and write the dataset (and the truth).
+    Simulate(simulate::SimulateArgs),
+    /// Time the pose solvers against the levenberg-marquardt crate.
+    Bench(bench::BenchArgs),
+    /// Reproduce a paper's experiment on the simulator and print its tables.
+    Reproduce(reproduce::ReproduceArgs),
 }
 
 fn main() -> ExitCode {
@@ -30,6 +43,10 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Check(a) => check::run(a),
         Command::Estimate(a) => estimate::run(a),
+        Command::FitErrors(a) => fit_errors::run(a),
+        Command::Reproduce(a) => reproduce::run(a),
+        Command::Simulate(a) => simulate::run(a),
+        Command::Bench(a) => bench::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,154 @@
+//! `sheave fit-errors --robot R --data D [--bin 1.0] [--degree N] -o DIR [--plots]`.
+
+use sheave_estimate::Dataset;
+use sheave_identify::{
+    ChannelModels, KINDS, Options, error_samples, identify, model_file, svg, table1,
+};
+use sheave_model::Robot;
+use std::path::Path;
+
+/// Arguments of `sheave fit-errors`.
+#[derive(clap::Args, Debug)]
+pub struct FitErrorsArgs {
+    /// Robot description (TOML).
+    #[arg(long)]
+    pub robot: String,
+    /// Dataset with measurements, tensions and ground truth `gt_*` (CSV).
+    #[arg(long)]
+    pub data: String,
+    /// Tension bin width (N).
+    #[arg(long, default_value_t = 1.0)]
+    pub bin: f64,
+    /// Degree of the polynomial model.
+    #[arg(long, default_value_t = 2)]
+    pub degree: usize,
+    /// Output folder for constant.toml, linear.toml, inverse.toml, polynomial.toml.
+    #[arg(short = 'o', long = "output")]
+    pub output: String,
+    /// Also write an SVG plot per cable and channel into OUTPUT/plots.
+    #[arg(long)]
+    pub plots: bool,
+}
+
+/// Runs the subcommand.
+pub fn run(a: &FitErrorsArgs) -> Result<(), String> {
+    if !(a.bin.is_finite() && a.bin > 0.0) {
+        return Err(format!(
+            "--bin {} must be a positive width in N (the paper uses 1)",
+            a.bin
+        ));
+    }
+    if a.degree > 8 {
+        return Err(format!(
+            "--degree {} is too high for a stable envelope fit; use 0 to 8",
+            a.degree
+        ));
+    }
+    let robot = Robot::load(&a.robot).map_err(|e| e.to_string())?;
+    let data = Dataset::load(&a.data).map_err(|e| e.to_string())?;
+    if data.len() < 10 {
+        return Err(format!(
+            "{}: {} samples are too few to identify error models; log at least a few hundred",
+            a.data,
+            data.len()
+        ));
+    }
+    let rows: Vec<usize> = (0..data.len()).collect();
+    let opt = Options {
+        bin: a.bin,
+        degree: a.degree,
+    };
+    let models = identify(
+        error_samples(&robot, &data, &rows).map_err(|e| e.to_string())?,
+        &opt,
+    );
+    if models.is_empty() {
+        return Err(format!(
+            "{}: no l_<i>, sigma_<i>, roll, pitch or yaw columns to identify",
+            a.data
+        ));
+    }
+    write_models(
+        &robot,
+        &models,
+        &opt,
+        &a.data,
+        Path::new(&a.output),
+        a.plots,
+    )?;
+    print!("{}", table1(&models));
+    print_quality(&models);
+    println!(
+        "wrote {} model files to {}{}",
+        KINDS.len(),
+        a.output,
+        if a.plots { " (plots in plots/)" } else { "" }
+    );
+    Ok(())
+}
+
+/// Writes the four model files (and plots) into `dir`.
+pub fn write_models(
+    robot: &Robot,
+    models: &[ChannelModels],
+    opt: &Options,
+    source: &str,
+    dir: &Path,
+    plots: bool,
+) -> Result<(), String> {
+    let io = |p: &Path, e: std::io::Error| {
+        format!(
+            "{}: cannot write: {e}; check that the folder can be created and written",
+            p.display()
+        )
+    };
+    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
+    for kind in KINDS {
+        let p = dir.join(format!("{kind}.toml"));
+        std::fs::write(&p, model_file(robot, models, kind, opt, source)).map_err(|e| io(&p, e))?;
+    }
+    if plots {
+        let pd = dir.join("plots");
+        std::fs::create_dir_all(&pd).map_err(|e| io(&pd, e))?;
+        for m in models {
+            if let Some(svg) = svg::plot(m) {
+                let p = pd.join(format!("{}.svg", m.samples.label));
+                std::fs::write(&p, svg).map_err(|e| io(&p, e))?;
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Prints RMSE, R^2 and samples per bin of every fit.
+pub fn print_quality(models: &[ChannelModels]) {
+    println!("fit quality on the bin peaks (RMSE in SI units):");
+    for m in models {
+        let Some(b) = &m.bins else { continue };
+        let (mn, mx) = (
+            b.count.iter().min().unwrap_or(&0),
+            b.count.iter().max().unwrap_or(&0),
+        );
+        let mean = b.count.iter().sum::<usize>() as f64 / b.count.len().max(1) as f64;
+        let f = |x: &Option<sheave_identify::fit::Fit>| {
+            x.as_ref()
+                .map(|f| format!("RMSE {:.2e} R^2 {:.3}", f.rmse, f.r2))
+                .unwrap_or_else(|| "-".into())
+        };
+        println!(
+            "  {:<8} bins {:>4} (samples per bin min {mn}, mean {mean:.0}, max {mx}); linear {}; inverse {}; polynomial {}",
+            m.samples.label,
+            b.tau.len(),
+            f(&m.linear),
+            f(&m.inverse),
+            f(&m.polynomial)
+        );
+        for note in [&m.linear, &m.inverse]
+            .into_iter()
+            .flatten()
+            .filter_map(|f| f.note.as_ref())
+        {
+            println!("    note: {note}");
+        }
+    }
+}
