@@ -9,7 +9,7 @@ use super::*;
 pub struct LevenbergMarquardt {
     /// Stopping rules; every trial step counts as an iteration.
     pub termination: Termination,
-    /// Initial damping relative to the largest diagonal entry of `J^T W J`.
+    /// Initial damping `lambda` (dimensionless: the damping term is `lambda diag(H)`).
     pub initial_damping: f64,
     /// Compute `(J^T W J)^-1` and its rank at the end.
     pub covariance: bool,
@@ -49,7 +49,7 @@ impl Solver for LevenbergMarquardt {
         let initial_cost = n.cost;
         let mut iterations = 0;
         let max_diag = (0..6).map(|k| n.h[(k, k)]).fold(0.0_f64, f64::max);
-        let mut lambda = self.initial_damping * max_diag.max(f64::MIN_POSITIVE);
+        let mut lambda = self.initial_damping;
         let mut nu = 2.0;
         let status = loop {
             if !n.finite {
@@ -67,7 +67,7 @@ impl Solver for LevenbergMarquardt {
             let mut a = n.h;
             for k in 0..6 {
                 // Marquardt's scaling, with a floor so a zero column still damps.
-                a[(k, k)] += lambda * n.h[(k, k)].max(1e-12 * max_diag.max(1.0));
+                a[(k, k)] += lambda * n.h[(k, k)].max(1e-12 * max_diag.max(f64::MIN_POSITIVE));
             }
             let Some(chol) = a.cholesky() else {
                 break Status::RankDeficient;
