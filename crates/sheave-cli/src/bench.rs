@@ -18,10 +18,11 @@
 //!   start and reported);
 //! - the accuracy: the peer's `ftol = xtol` (`gtol = 0`) is the loosest of a ladder
 //!   (1e-1 .. 1e-14) at which its mean distance to the least-squares optimum (a tight
-//!   reference solve), in position and in orientation, is no worse than that of the less
-//!   accurate of sheave's GN and LM (floor 1 nm / 1 nrad), so the peer does no more work
-//!   than the accuracy sheave reaches needs; every solver's error against the truth and
-//!   against the optimum is reported;
+//!   reference solve), in position and in orientation, is within a factor `PEER_SLACK`
+//!   (2) of the sheave solver it is compared with (floor 1 nm / 1 nrad): one tolerance
+//!   matched to sheave LM (`peer_lm_ns`, `speedup_vs_peer`), one to sheave GN (the GN
+//!   ratio), so the peer does no more work than that accuracy needs; every solver's
+//!   error against the truth and against the optimum is reported;
 //! - the timing: no I/O or allocation of ours inside the timed loop, inputs and results
 //!   through `black_box`, one untimed warm-up pass, then `--rounds` passes over all
 //!   samples with the solvers interleaved (so background load hits all alike), each
@@ -29,7 +30,7 @@
 //!   per-solve time over all batches.
 //!
 //! The peer runs with fixed-size nalgebra matrices (`U11 x U6`, its fastest
-//! configuration, allocation-free); the dynamic-size (`Dyn`) variant is timed too.
+//! configuration); the dynamic-size (`Dyn`) variant is timed too.
 
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt as PeerLm, TerminationReason};
 use nalgebra::{Rotation3, Unit, Vector3};
@@ -91,6 +92,9 @@ pub const PAPER_MS: f64 = 3.6;
 pub const TARGET_GN_NS: f64 = 3000.0;
 /// Target: peer LM time over sheave LM time.
 pub const TARGET_SPEEDUP: f64 = 2.5;
+/// "Comparable accuracy": the peer's mean distance to the optimum may exceed the sheave
+/// solver's by this factor (both are far below the noise-level error against the truth).
+pub const PEER_SLACK: f64 = 2.0;
 /// The peer's `ftol = xtol` ladder, loosest first.
 pub const PEER_TOLERANCES: [f64; 14] = [
     1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12, 1e-13, 1e-14,
@@ -797,7 +801,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         let cal = |c: &Calibration| {
             json!({
                 "ftol": c.tol, "xtol": c.tol, "gtol": 0.0, "goal_met": c.met,
-                "goal_opt_pos_mean": c.goal.0, "goal_opt_ori_mean": c.goal.1, "ladder": c.ladder,
+                "slack": PEER_SLACK, "goal_opt_pos_mean": c.goal.0, "goal_opt_ori_mean": c.goal.1, "ladder": c.ladder,
             })
         };
         let mut v = json!({
@@ -920,7 +924,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     );
     for (what, c) in [("~LM", &peer_lm), ("~GN", &peer_gn)] {
         println!(
-            "peer {what}: ftol = xtol = {:e}, gtol = 0: the loosest of 1e-1..1e-14 with mean distance to the optimum <= {:.1e} m and {:.1e} rad{}",
+            "peer {what}: ftol = xtol = {:e}, gtol = 0: the loosest of 1e-1..1e-14 with mean distance to the optimum <= {PEER_SLACK} x ({:.1e} m, {:.1e} rad){}",
             c.tol,
             c.goal.0,
             c.goal.1,
@@ -992,7 +996,8 @@ pub struct Calibration {
 
 /// The loosest `ftol = xtol` of `PEER_TOLERANCES` at which the peer (untimed) converges
 /// on every sample and is on average as close to the optimum, in position and in
-/// orientation, as `target` (floor 1 nm, 1 nrad); the tightest if none is.
+/// orientation, as `target` (within `PEER_SLACK`; floor 1 nm, 1 nrad); the tightest if
+/// none is.
 pub fn calibrate(p: &Problem, target: &Figures, cache: &mut [Cache]) -> Calibration {
     let goal = (target.opt_pos.0.max(1e-9), target.opt_ori.0.max(1e-9));
     let m = p.channels.len();
@@ -1010,7 +1015,9 @@ pub fn calibrate(p: &Problem, target: &Figures, cache: &mut [Cache]) -> Calibrat
             "tol": tol, "opt_pos_mean": f.opt_pos.0, "opt_ori_mean": f.opt_ori.0,
             "converged": f.converged, "evals_mean": f.evals_mean,
         }));
-        let met = f.converged == 1.0 && f.opt_pos.0 <= goal.0 && f.opt_ori.0 <= goal.1;
+        let met = f.converged == 1.0
+            && f.opt_pos.0 <= PEER_SLACK * goal.0
+            && f.opt_ori.0 <= PEER_SLACK * goal.1;
         last = Some((tol, out));
         if met {
             let (tol, outcomes) = last.expect("set");
