@@ -143,6 +143,8 @@ pub struct TensionNoiseParams {
     pub envelopes: Vec<Envelope>,
     /// Random stream id (the effect's position in the scenario).
     pub stream: u64,
+    /// Correlation time (s); `None`: independent draws each sample.
+    pub correlation_time: Option<f64>,
 }
 
 /// The aggregate of all effects of a scenario: what the simulator runs on. Every field
@@ -179,6 +181,8 @@ pub struct Perturbations {
     pub ahrs_bias: Vector3<f64>,
     /// AHRS white-noise standard deviations (rad) and the random stream.
     pub ahrs_noise: Option<(Vector3<f64>, u64)>,
+    /// Correlation time of the AHRS noise (s); `None`: white.
+    pub ahrs_noise_correlation: Option<f64>,
     /// Yaw drift rate (rad/s), random-walk intensity (rad/sqrt(s)) and stream.
     pub yaw_drift: Option<(f64, f64, u64)>,
     /// Load-cell offset per cable (N).
@@ -218,6 +222,7 @@ impl Perturbations {
             ahrs_misalignment: Matrix3::identity(),
             ahrs_bias: Vector3::zeros(),
             ahrs_noise: None,
+            ahrs_noise_correlation: None,
             yaw_drift: None,
             load_cell_offset: vec![0.0; n],
             load_cell_gain: vec![0.0; n],
@@ -683,6 +688,12 @@ impl Effect for AhrsBias {
 pub struct AhrsNoise {
     /// Standard deviation of roll, pitch, yaw (rad).
     pub std: [f64; 3],
+    /// Correlation time (s). Absent: white noise, independent every sample. Present: a
+    /// first-order Gauss-Markov process `x_k = phi x_{k-1} + sqrt(1 - phi^2) std z`,
+    /// `phi = exp(-dt / correlation_time)`, with the same stationary standard deviation:
+    /// an AHRS's error is dominated by slowly varying bias, not by white noise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation_time: Option<f64>,
 }
 
 #[typetag::serde(name = "ahrs_noise")]
@@ -695,7 +706,9 @@ impl Effect for AhrsNoise {
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         nonneg(&self.std, "std")?;
+        check_correlation(self.correlation_time)?;
         p.ahrs_noise = Some((Vector3::from(self.std), ctx.stream));
+        p.ahrs_noise_correlation = self.correlation_time;
         Ok(())
     }
 }
@@ -937,6 +950,23 @@ pub struct TensionNoise {
     pub channel: ChannelGroup,
     /// Envelope per cable (m for lengths and lasers, rad for swivel angles).
     pub envelopes: Vec<Envelope>,
+    /// Correlation time (s). Absent: the noise is `e(tau) u` with `u` uniform in
+    /// [-1, 1], independent every sample. Present: `u = sin(theta)` with `theta` a
+    /// random walk of diffusion `2 / correlation_time` (started uniform in [0, 2 pi)),
+    /// so the error varies smoothly, as errors from sag, coiling and backlash do along
+    /// a quasi-static path, and still reaches the envelope `+-e(tau)` (the arcsine
+    /// law of `sin(theta)` has its mass at +-1, so bin peaks recover `e`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub correlation_time: Option<f64>,
+}
+
+fn check_correlation(t: Option<f64>) -> Result<(), String> {
+    match t {
+        Some(t) if !(t.is_finite() && t > 0.0) => Err(format!(
+            "`correlation_time` = {t} must be a positive time in s (omit it for white noise)"
+        )),
+        _ => Ok(()),
+    }
 }
 
 #[typetag::serde(name = "tension_noise")]
@@ -958,10 +988,12 @@ impl Effect for TensionNoise {
         for e in &self.envelopes {
             e.validate()?;
         }
+        check_correlation(self.correlation_time)?;
         p.tension_noise.push(TensionNoiseParams {
             group: self.channel,
             envelopes: self.envelopes.clone(),
             stream: ctx.stream,
+            correlation_time: self.correlation_time,
         });
         Ok(())
     }

@@ -75,6 +75,10 @@ pub struct Simulator {
     rngs: Vec<(u64, ChaCha8Rng)>,
     swivel_hold: Vec<Option<f64>>,
     yaw_walk: f64,
+    /// State of correlated AHRS noise (rad).
+    ahrs_state: Option<Vector3<f64>>,
+    /// Phases of correlated tension noise, per source and cable (rad).
+    tension_phase: Vec<Vec<f64>>,
     last_sample_time: Option<f64>,
     history: VecDeque<Sample>,
     max_latency: f64,
@@ -270,6 +274,8 @@ impl Simulator {
             rngs,
             swivel_hold: vec![None; n],
             yaw_walk: 0.0,
+            ahrs_state: None,
+            tension_phase: Vec::new(),
             last_sample_time: None,
             history: VecDeque::new(),
             max_latency,
@@ -500,10 +506,27 @@ impl Simulator {
                 }
             }
         }
-        for tn in self.pert.tension_noise.clone() {
-            let r = self.rng(tn.stream);
+        for (j, tn) in self.pert.tension_noise.clone().into_iter().enumerate() {
+            if self.tension_phase.len() <= j {
+                self.tension_phase.push(Vec::new());
+            }
             for k in 0..n {
-                let u: f64 = 2.0 * r.random::<f64>() - 1.0;
+                let u: f64 = match tn.correlation_time {
+                    None => 2.0 * self.rng(tn.stream).random::<f64>() - 1.0,
+                    Some(tc) => {
+                        if self.tension_phase[j].len() < n {
+                            let r = self.rng(tn.stream);
+                            let init: Vec<f64> = (0..n)
+                                .map(|_| r.random::<f64>() * std::f64::consts::TAU)
+                                .collect();
+                            self.tension_phase[j] = init;
+                        } else if dt > 0.0 {
+                            let z: f64 = self.rng(tn.stream).sample(StandardNormal);
+                            self.tension_phase[j][k] += (2.0 * dt / tc).sqrt() * z;
+                        }
+                        self.tension_phase[j][k].sin()
+                    }
+                };
                 let e = tn.envelopes[k].eval(taus[k]);
                 let target = match tn.group {
                     ChannelGroup::Length => &mut lengths[k],
@@ -522,11 +545,20 @@ impl Simulator {
             let rs: Matrix3<f64> = frame.rotation * self.pert.ahrs_misalignment;
             let mut a = rpy_from_rotation(&rs) + self.pert.ahrs_bias;
             if let Some((std, s)) = self.pert.ahrs_noise {
+                let corr = self.pert.ahrs_noise_correlation;
                 let r = self.rng(s);
-                for k in 0..3 {
-                    let z: f64 = r.sample(StandardNormal);
-                    a[k] += std[k] * z;
+                let z = Vector3::from_fn(|_, _| r.sample::<f64, _>(StandardNormal));
+                let x = match (corr, self.ahrs_state) {
+                    (Some(tc), Some(prev)) => {
+                        let phi = (-dt / tc).exp();
+                        prev * phi + z.component_mul(&std) * (1.0 - phi * phi).sqrt()
+                    }
+                    _ => z.component_mul(&std),
+                };
+                if corr.is_some() {
+                    self.ahrs_state = Some(x);
                 }
+                a += x;
             }
             if let Some((rate, walk, s)) = self.pert.yaw_drift {
                 if walk > 0.0 && dt > 0.0 {

@@ -156,6 +156,7 @@ fn every_effect_changes_only_its_channels() {
             bias: [0.0, 0.005, 0.0],
         }),
         Box::new(AhrsNoise {
+            correlation_time: None,
             std: [0.005, 0.003, 0.006],
         }),
         Box::new(YawDrift {
@@ -183,6 +184,7 @@ fn every_effect_changes_only_its_channels() {
             delay: 0.25,
         }),
         Box::new(TensionNoise {
+            correlation_time: None,
             channel: ChannelGroup::Swivel,
             envelopes: vec![Envelope::Inverse { c: 0.16, d: 4.7e-3 }; n],
         }),
@@ -223,6 +225,7 @@ fn every_effect_changes_only_its_channels() {
     check(
         &ip,
         Box::new(TensionNoise {
+            correlation_time: None,
             channel: ChannelGroup::Laser,
             envelopes: vec![Envelope::Constant { value: 2.5e-4 }; 8],
         }),
@@ -285,6 +288,7 @@ fn sensor_effects_match_hand_calculations() {
     let ds = simulate(
         &r,
         vec![Box::new(TensionNoise {
+            correlation_time: None,
             channel: ChannelGroup::Length,
             envelopes: vec![env.clone(); 4],
         })],
@@ -393,4 +397,65 @@ fn shipped_scenarios_load_and_run() {
         count += 1;
     }
     assert!(count >= 25, "{count} scenarios");
+}
+
+/// Correlated noise: the AHRS Gauss-Markov process keeps its stationary standard
+/// deviation and is strongly correlated from one 0.1 s sample to the next; the
+/// correlated tension noise stays inside its envelope and reaches it.
+#[test]
+fn correlated_noise_keeps_its_spread_and_envelope() {
+    let r = robot("irma4u");
+    let n = r.cable_count();
+    let h = r.home.to_vector();
+    let steps: Vec<Step> = (0..4000)
+        .map(|k| Step {
+            t: 0.1 * k as f64,
+            pose: h,
+            segment: 0,
+            record: true,
+        })
+        .collect();
+    let effects: Vec<Box<dyn Effect>> = vec![
+        Box::new(AhrsNoise {
+            std: [0.005, 0.003, 0.006],
+            correlation_time: Some(5.0),
+        }),
+        Box::new(TensionNoise {
+            channel: ChannelGroup::Length,
+            envelopes: vec![Envelope::Constant { value: 2e-3 }; n],
+            correlation_time: Some(2.0),
+        }),
+    ];
+    let mut sim = Simulator::new(&r, &Scenario::from_effects("corr", effects), 3).unwrap();
+    let ds = sim.run(&steps, "corr", &mut |_, _| {}).unwrap();
+    let roll: Vec<f64> = ds.rows.iter().map(|s| s.ahrs.unwrap()[0] - h[3]).collect();
+    let m = roll.iter().sum::<f64>() / roll.len() as f64;
+    let var = roll.iter().map(|x| (x - m).powi(2)).sum::<f64>() / roll.len() as f64;
+    let lag1 = roll
+        .windows(2)
+        .map(|w| (w[0] - m) * (w[1] - m))
+        .sum::<f64>()
+        / (roll.len() - 1) as f64
+        / var;
+    // 400 s of a 5 s process: ~80 correlation times, so the sample std is within ~20 %.
+    assert!((var.sqrt() - 0.005).abs() < 0.0015, "std {}", var.sqrt());
+    // phi = exp(-0.1 / 5) = 0.980.
+    assert!((lag1 - 0.980).abs() < 0.01, "lag-1 correlation {lag1}");
+    let l0 = ds.rows[0].lengths[0].unwrap() - ds.rows[0].lengths[0].unwrap(); // 0
+    let nominal = r
+        .cable_lengths(&sheave_model::Pose::from_vector(&h))
+        .unwrap()[0];
+    let err: Vec<f64> = ds
+        .rows
+        .iter()
+        .map(|s| s.lengths[0].unwrap() - nominal + l0)
+        .collect();
+    let peak = err.iter().fold(0.0_f64, |a, e| a.max(e.abs()));
+    assert!(peak <= 2e-3 + 1e-9, "inside the envelope: {peak}");
+    assert!(peak > 1.9e-3, "reaches the envelope: {peak}");
+    // Mean change per 0.1 s sample: ~3e-4 m for this process, 1.3e-3 m (2/3 of the
+    // envelope) for independent uniform draws.
+    let mean_step =
+        err.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>() / (err.len() - 1) as f64;
+    assert!(mean_step < 5e-4, "smooth in time: mean step {mean_step}");
 }
