@@ -38,7 +38,9 @@ fn bar(len: u64) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let pb = ProgressBar::new(len);
-    if let Ok(style) = ProgressStyle::with_template("simulating [{bar:40}] {pos}/{len} steps ({eta})") {
+    if let Ok(style) =
+        ProgressStyle::with_template("simulating [{bar:40}] {pos}/{len} steps ({eta})")
+    {
         pb.set_style(style.progress_chars("=> "));
     }
     pb
@@ -50,9 +52,14 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let traj = TrajectorySource::load(&args.trajectory).map_err(|e| e.to_string())?;
     if args.samples == Some(0) {
-        return Err("--samples 0: no sample would be written; fix: give a positive --samples or omit it".into());
+        return Err(
+            "--samples 0: no sample would be written; fix: give a positive --samples or omit it"
+                .into(),
+        );
     }
-    let steps = traj.steps(&robot, args.samples).map_err(|e| e.to_string())?;
+    let steps = traj
+        .steps(&robot, args.samples)
+        .map_err(|e| e.to_string())?;
     let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| e.to_string())?;
     let pb = bar(steps.len() as u64);
     let label = args.trajectory.display().to_string();
@@ -64,9 +71,12 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     let file = std::fs::File::create(out)
         .map_err(|e| format!("{}: cannot create the dataset file: {e}; fix: check the directory exists and is writable", out.display()))?;
     let mut w = BufWriter::new(file);
-    ds.write_csv(&mut w)
-        .and_then(|_| w.flush())
-        .map_err(|e| format!("{}: cannot write the dataset: {e}; fix: check the disk space and permissions", out.display()))?;
+    ds.write_csv(&mut w).and_then(|_| w.flush()).map_err(|e| {
+        format!(
+            "{}: cannot write the dataset: {e}; fix: check the disk space and permissions",
+            out.display()
+        )
+    })?;
     if let Some(tp) = &args.truth {
         let truth = Truth {
             robot: robot.name.clone(),
@@ -77,7 +87,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
             homing: sim.homing().clone(),
             effect: &scenario.effects,
         };
-        let text = truth.to_toml().map_err(|e| format!("{}: {e}; fix: report this as a bug", tp.display()))?;
+        let text = truth
+            .to_toml()
+            .map_err(|e| format!("{}: {e}; fix: report this as a bug", tp.display()))?;
         std::fs::write(tp, text)
             .map_err(|e| format!("{}: cannot write the truth file: {e}; fix: check the directory exists and is writable", tp.display()))?;
     }
