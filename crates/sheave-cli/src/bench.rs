@@ -25,9 +25,9 @@
 //!   error against the truth and against the optimum is reported;
 //! - the timing: no I/O or allocation of ours inside the timed loop, inputs and results
 //!   through `black_box`, one untimed warm-up pass, then `--rounds` passes over all
-//!   samples with the solvers interleaved (so background load hits all alike), each
-//!   timed batch being 4 consecutive solves of one sample; the figure is the median
-//!   per-solve time over all batches.
+//!   samples, every solver taking its turn on each sample (so background load hits all
+//!   alike), each timed batch being 4 consecutive solves of one sample; the figure is
+//!   the median per-solve time over all batches.
 //!
 //! The peer runs with fixed-size nalgebra matrices (`U11 x U6`, its fastest
 //! configuration); the dynamic-size (`Dyn`) variant is timed too.
@@ -563,8 +563,10 @@ pub fn figures(label: &str, samples: &[Sample], out: &[Outcome]) -> Figures {
 /// A timed solver: `run(i)` solves sample `i` `BATCH` times and returns the wall time.
 pub type Runner<'a> = Box<dyn FnMut(usize) -> u64 + 'a>;
 
-/// Times every runner: one warm-up pass, then `rounds` passes, runners interleaved and
-/// their order rotated each round. Returns per-solve times (ns) of every batch.
+/// Times every runner: one warm-up pass, then `rounds` passes over the samples; for each
+/// sample every runner takes its turn (the order rotated per sample and round), so a
+/// burst of background load falls on all runners alike. Returns per-solve times (ns) of
+/// every batch, per runner.
 pub fn time_all(runners: &mut [Runner<'_>], n: usize, rounds: usize) -> Vec<Vec<f64>> {
     for r in runners.iter_mut() {
         for i in 0..n {
@@ -574,11 +576,10 @@ pub fn time_all(runners: &mut [Runner<'_>], n: usize, rounds: usize) -> Vec<Vec<
     let k = runners.len();
     let mut times = vec![Vec::with_capacity(n * rounds); k];
     for round in 0..rounds {
-        for q in 0..k {
-            let idx = (q + round) % k;
-            let r = &mut runners[idx];
-            for i in 0..n {
-                let ns = r(i);
+        for i in 0..n {
+            for q in 0..k {
+                let idx = (q + i + round) % k;
+                let ns = runners[idx](i);
                 times[idx].push(ns as f64 / BATCH as f64);
             }
         }
@@ -751,6 +752,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     // Timed passes.
     let mut cache_gn = cache.clone();
     let mut cache_dyn = cache.clone();
+    let mut cache_eval = cache.clone();
     let (irma_r, ipa_r) = (&irma, &ipa);
     let mut runners: Vec<Runner<'_>> = vec![
         sheave_runner(&gn, &mut ws_gn, &irma_r.samples),
@@ -759,6 +761,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         peer_runner(cfg_lm, irma_r, &mut cache, static_sizes),
         peer_runner(cfg_gn, irma_r, &mut cache_gn, static_sizes),
         peer_runner(cfg_lm, irma_r, &mut cache_dyn, false),
+        eval_runner(irma_r, &mut cache_eval),
     ];
     let load_before = load_average();
     let wall = Instant::now();
@@ -777,6 +780,9 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     for (f, t) in all.into_iter().zip(times.iter_mut()) {
         set_times(f, t);
     }
+    let mut f_eval = Figures::default();
+    set_times(&mut f_eval, &mut times[6]);
+    let eval_ns = f_eval.median_ns;
 
     let speedup = f_peer.median_ns / f_lm.median_ns;
     let speedup_gn = f_peer_gn.median_ns / f_gn.median_ns;
@@ -811,6 +817,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             "peer_lm_ns": f_peer.median_ns,
             "peer_lm_gn_matched_ns": f_peer_gn.median_ns,
             "peer_lm_dyn_ns": f_peer_dyn.median_ns,
+            "irma4u_eval_ns": eval_ns,
             "speedup_vs_peer": speedup,
             "speedup_gn_vs_peer": speedup_gn,
             "speedup_gn_vs_paper": PAPER_MS * 1e6 / f_gn.median_ns,
@@ -917,6 +924,13 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     );
     println!("GN ratio (peer LM ~GN / sheave GN): {speedup_gn:.2}x");
     println!(
+        "one evaluation of the 11 residuals and Jacobian rows (shared by sheave and the peer): {eval_ns:.0} ns;\n  \
+         per evaluation beyond it: sheave GN {:.0} ns, sheave LM {:.0} ns, peer {:.0} ns",
+        f_gn.median_ns / f_gn.evals_mean - eval_ns,
+        f_lm.median_ns / f_lm.evals_mean - eval_ns,
+        f_peer.median_ns / f_peer.evals_mean - eval_ns
+    );
+    println!(
         "IRMA4U GN median {:.0} ns (target <= {TARGET_GN_NS:.0} ns: {}); the paper's 3.6 ms per solve is {:.0}x that",
         f_gn.median_ns,
         if gn_met { "met" } else { "MISSED" },
@@ -975,6 +989,26 @@ pub fn peer_runner<'a>(
             } else {
                 black_box(peer_solve(&cfg, p, s, cache, Dyn(m)));
             }
+        }
+        t.elapsed().as_nanos() as u64
+    })
+}
+
+/// A timed evaluation of every residual and Jacobian row of `p` at each sample's start
+/// (the work both sheave and the peer do once per evaluation).
+pub fn eval_runner<'a>(p: &'a Problem, cache: &'a mut [Cache]) -> Runner<'a> {
+    Box::new(move |i| {
+        let s = &p.samples[i];
+        let t = Instant::now();
+        for _ in 0..BATCH {
+            let mut ctx = EvalContext::new(&p.robot, black_box(&s.start), cache);
+            let mut acc = 0.0;
+            for c in &p.channels {
+                if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
+                    acc += h + row[0] + row[5];
+                }
+            }
+            black_box(acc);
         }
         t.elapsed().as_nanos() as u64
     })
