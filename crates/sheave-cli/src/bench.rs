@@ -629,7 +629,7 @@ fn resolve(
                 .join(default)
                 .join(file);
             if there.is_file() {
-                Ok(there)
+                Ok(there.canonicalize().unwrap_or(there))
             } else {
                 Err(format!(
                     "bench: {file} is neither in ./{default} nor in {}; run from the checkout or pass {flag} DIR",
