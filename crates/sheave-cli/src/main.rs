@@ -38,7 +38,23 @@ enum Command {
     Reproduce(reproduce::ReproduceArgs),
 }
 
+/// Restores the default SIGPIPE action, so that `sheave ... | head` ends quietly
+/// like any Unix tool instead of panicking on a closed stdout (Rust ignores SIGPIPE).
+#[cfg(unix)]
+#[allow(unsafe_code)]
+fn default_sigpipe() {
+    // SAFETY: called once at start-up, before any thread exists; SIG_DFL is a valid
+    // disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(not(unix))]
+fn default_sigpipe() {}
+
 fn main() -> ExitCode {
+    default_sigpipe();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Check(a) => check::run(a),

@@ -78,22 +78,43 @@ impl<'a> EvalContext<'a> {
         &self.frame
     }
 
-    /// State of cable `index` (1-based) and its rotated platform-anchor offset `R a'`.
+    /// State of cable `index` (1-based), computed on first use, read in place.
     #[inline]
-    pub fn cable(&mut self, index: usize) -> Result<(CableState, Vector3<f64>), GeometryError> {
+    pub fn cable(&mut self, index: usize) -> Result<CableView<'_>, GeometryError> {
         let k = index - 1;
-        if let Some(s) = self.cache[k] {
-            return Ok(s);
+        if self.cache[k].is_none() {
+            self.cache[k] = Some(self.robot.cables[k].evaluate(&self.frame)?);
         }
-        let s = self.robot.cables[k].evaluate(&self.frame)?;
-        self.cache[k] = Some(s);
-        Ok(s)
+        let (state, offset) = self.cache[k].as_ref().expect("filled above");
+        Ok(CableView {
+            state,
+            offset,
+            frame: &self.frame,
+        })
     }
 
     /// Pose-Jacobian row of a scalar of the platform point with offset `offset`.
     #[inline]
     pub fn row(&self, gradient: &Vector3<f64>, offset: &Vector3<f64>) -> [f64; 6] {
         self.frame.point_gradient_row(gradient, offset)
+    }
+}
+
+/// One cable's state at the context's pose, borrowed from the context's cache.
+#[derive(Clone, Copy, Debug)]
+pub struct CableView<'c> {
+    /// The cable's kinematic state.
+    pub state: &'c CableState,
+    /// Rotated platform-anchor offset `R a'`.
+    pub offset: &'c Vector3<f64>,
+    frame: &'c PoseFrame,
+}
+
+impl CableView<'_> {
+    /// Pose-Jacobian row of a scalar of this cable's anchor with gradient `g`.
+    #[inline]
+    pub fn row(&self, g: &Vector3<f64>) -> [f64; 6] {
+        self.frame.point_gradient_row(g, self.offset)
     }
 }
 
@@ -116,22 +137,22 @@ impl Builtin {
     pub fn predict(&self, ctx: &mut EvalContext<'_>) -> Result<(f64, [f64; 6]), GeometryError> {
         match *self {
             Builtin::CableLength(c) => {
-                let (s, o) = ctx.cable(c)?;
-                Ok((s.length, ctx.row(&s.length_gradient, &o)))
+                let v = ctx.cable(c)?;
+                Ok((v.state.length, v.row(&v.state.length_gradient)))
             }
             Builtin::SwivelAngle(c) => {
-                let (s, o) = ctx.cable(c)?;
+                let v = ctx.cable(c)?;
                 // Validation guarantees a pulley anchor, so the angle exists.
                 Ok((
-                    s.swivel_angle.unwrap_or(0.0),
-                    ctx.row(&s.swivel_gradient, &o),
+                    v.state.swivel_angle.unwrap_or(0.0),
+                    v.row(&v.state.swivel_gradient),
                 ))
             }
             Builtin::Laser(c, offset) => {
-                let (s, o) = ctx.cable(c)?;
+                let v = ctx.cable(c)?;
                 Ok((
-                    s.straight_length - offset,
-                    ctx.row(&s.straight_gradient, &o),
+                    v.state.straight_length - offset,
+                    v.row(&v.state.straight_gradient),
                 ))
             }
             Builtin::Ahrs(axis) => {

@@ -70,6 +70,7 @@ impl PoseProblem for SampleProblem<'_> {
 }
 
 /// Reusable buffers for one thread's solves.
+#[derive(Clone, Debug)]
 pub struct Workspace {
     z: Vec<f64>,
     w: Vec<f64>,

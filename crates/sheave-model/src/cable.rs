@@ -159,7 +159,8 @@ impl SwivelPulley {
         let ri = self.i.dot(&rho);
         let rj = self.j.dot(&rho);
         let h = self.k.dot(&rho);
-        let s = ri.hypot(rj);
+        // A plain root: hypot's overflow protection is not needed at robot scales.
+        let s = (ri * ri + rj * rj).sqrt();
         if !(s.is_finite() && h.is_finite()) {
             return Err(GeometryError::NonFinite { cable });
         }
@@ -179,15 +180,16 @@ impl SwivelPulley {
         // circle), and for h < 0 use (h + root)/s = (s - 2r)/(root - h), free of the
         // cancellation; both denominators are positive once gap > 0.
         let root = gap.sqrt();
-        let psi = 2.0
-            * if h >= 0.0 {
-                (h + root) / s
-            } else {
-                (s - 2.0 * r) / (root - h)
-            }
-            .atan();
+        let q = if h >= 0.0 {
+            (h + root) / s
+        } else {
+            (s - 2.0 * r) / (root - h)
+        };
+        let psi = 2.0 * q.atan();
         let beta = PI - psi;
-        let (sin_p, cos_p) = psi.sin_cos();
+        // sin and cos of psi = 2 atan(q) from the half-angle tangent q, without sin_cos.
+        let q2 = 1.0 + q * q;
+        let (sin_p, cos_p) = (2.0 * q / q2, (1.0 - q * q) / q2);
         let center = self.d + u * r;
         let n = u * cos_p + self.k * sin_p;
         let exit_point = center + n * r;

@@ -236,6 +236,9 @@ fn json_report(results: &[(&str, Row)]) -> serde_json::Value {
     serde_json::Value::Object(m)
 }
 
+/// A Table 2 line: label, the figure of a row, the column of the paper's table.
+type Line = (&'static str, fn(&Row) -> f64, usize);
+
 fn text_report(
     models: &[ChannelModels],
     results: &[(&str, Row)],
@@ -330,41 +333,29 @@ fn text_report(
         "{:<26}{:>22}{:>22}{:>22}",
         "", "standard deviation", "linear model", "inverse model"
     );
-    let lines: [(&str, fn(&Row) -> f64, f64, usize); 8] = [
-        (
-            "avg. position error [cm]",
-            |r| r.pos_err_mean * 100.0,
-            1.0,
-            0,
-        ),
-        (
-            "max. position error [cm]",
-            |r| r.pos_err_max * 100.0,
-            1.0,
-            1,
-        ),
+    let lines: [Line; 8] = [
+        ("avg. position error [cm]", |r| r.pos_err_mean * 100.0, 0),
+        ("max. position error [cm]", |r| r.pos_err_max * 100.0, 1),
         (
             "avg. orientation err [deg]",
             |r| r.ori_err_mean.to_degrees(),
-            1.0,
             2,
         ),
         (
             "max. orientation err [deg]",
             |r| r.ori_err_max.to_degrees(),
-            1.0,
             3,
         ),
-        ("avg. time [ms]", |r| r.time_mean_us / 1e3, 1.0, 4),
-        ("max. time [ms]", |r| r.time_max_us / 1e3, 1.0, 5),
-        ("avg. iterations", |r| r.iter_mean, 1.0, 6),
-        ("max. iterations", |r| r.iter_max as f64, 1.0, 7),
+        ("avg. time [ms]", |r| r.time_mean_us / 1e3, 4),
+        ("max. time [ms]", |r| r.time_max_us / 1e3, 5),
+        ("avg. iterations", |r| r.iter_mean, 6),
+        ("max. iterations", |r| r.iter_max as f64, 7),
     ];
-    for (name, f, _, k) in lines {
+    for (name, f, k) in lines {
         let _ = write!(s, "{name:<26}");
         for (j, (_, r)) in results.iter().enumerate() {
             let v = f(r);
-            let cell = if k >= 4 && k <= 5 {
+            let cell = if (4..=5).contains(&k) {
                 format!("{v:.4} [{}]", PAPER_TABLE2[j].1[k])
             } else {
                 format!("{v:.3} [{}]", PAPER_TABLE2[j].1[k])

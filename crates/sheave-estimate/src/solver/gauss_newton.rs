@@ -55,6 +55,12 @@ impl Solver for GaussNewton {
             dx = -chol.solve(&n.g);
             x += dx;
             iterations += 1;
+            // A negligible step ends the solve at once (criterion 2): evaluating again
+            // would only confirm it. The report's cost and gradient are then those at
+            // the last linearisation point, less than the step tolerance away.
+            if step_small(t, &dx) {
+                break Status::StepSmall;
+            }
             evaluations += 1;
             n = match Normal::at(problem, &x) {
                 Ok(n) => n,
@@ -71,9 +77,6 @@ impl Solver for GaussNewton {
                     );
                 }
             };
-            if n.finite && step_small(t, &dx) {
-                break Status::StepSmall;
-            }
         };
         report(
             &x,

@@ -132,9 +132,10 @@ pub struct SolveReport {
     pub evaluations: u32,
     /// Cost `f` at the start.
     pub initial_cost: f64,
-    /// Cost `f` at the end.
+    /// Cost `f` at the last point where the residuals were evaluated (after a
+    /// Gauss-Newton `step_small` stop: the point before the final, negligible step).
     pub final_cost: f64,
-    /// `|df/dp|` at the end (1/m).
+    /// `|df/dp|` at that point (1/m).
     pub gradient_position: f64,
     /// `|df/deps|` at the end (1/rad).
     pub gradient_orientation: f64,
@@ -219,35 +220,45 @@ pub(crate) struct Normal {
 impl Normal {
     /// Accumulates the problem at `x`; `Err` on an undefined geometry.
     pub(crate) fn at<P: PoseProblem>(problem: &mut P, x: &PoseVector) -> Result<Normal, EvalError> {
-        let mut n = Normal {
-            h: Matrix6::zeros(),
-            g: Vector6::zeros(),
-            cost: 0.0,
-            within_tolerance: true,
-            finite: true,
-        };
+        // Plain arrays: the upper triangle of H packed row by row (21 entries), g, cost.
+        let mut hu = [0.0_f64; 21];
+        let mut g = [0.0_f64; 6];
+        let mut cost = 0.0;
+        let mut within_tolerance = true;
         problem.evaluate(x, |r: Residual| {
-            let j = Vector6::from_row_slice(&r.row);
-            let wj = j * r.weight;
-            // Upper triangle only; mirrored below.
-            for c in 0..6 {
-                for rr in 0..=c {
-                    n.h[(rr, c)] += wj[rr] * j[c];
-                }
+            let j = &r.row;
+            let mut wj = [0.0; 6];
+            for a in 0..6 {
+                wj[a] = r.weight * j[a];
             }
-            n.g += wj * r.value;
-            n.cost += 0.5 * r.weight * r.value * r.value;
-            n.within_tolerance &= r.value.abs() <= r.tolerance;
+            let mut k = 0;
+            for a in 0..6 {
+                for jb in &j[a..] {
+                    hu[k] += wj[a] * jb;
+                    k += 1;
+                }
+                g[a] += wj[a] * r.value;
+            }
+            cost += 0.5 * r.weight * r.value * r.value;
+            within_tolerance &= r.value.abs() <= r.tolerance;
         })?;
-        for c in 0..6 {
-            for rr in 0..c {
-                n.h[(c, rr)] = n.h[(rr, c)];
+        let mut h = Matrix6::zeros();
+        let mut k = 0;
+        for a in 0..6 {
+            for b in a..6 {
+                h[(a, b)] = hu[k];
+                h[(b, a)] = hu[k];
+                k += 1;
             }
         }
-        n.finite = n.cost.is_finite()
-            && n.g.iter().all(|v| v.is_finite())
-            && n.h.iter().all(|v| v.is_finite());
-        Ok(n)
+        let finite = cost.is_finite() && g.iter().chain(hu.iter()).all(|v| v.is_finite());
+        Ok(Normal {
+            h,
+            g: Vector6::from(g),
+            cost,
+            within_tolerance,
+            finite,
+        })
     }
 
     pub(crate) fn gradient_norms(&self) -> (f64, f64) {

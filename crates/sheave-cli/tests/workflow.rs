@@ -1,0 +1,158 @@
+//! End-to-end runs of the CLI on the shipped files: simulate -> fit-errors ->
+//! estimate with the fitted models, and a short `reproduce tension-aware --json`.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn repo(p: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(p)
+        .display()
+        .to_string()
+}
+
+fn tmpdir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("sheave-workflow-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn sheave(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_sheave"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "sheave {args:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+#[test]
+fn simulate_fit_and_estimate() {
+    let d = tmpdir("fit");
+    let data = d.join("scan.csv").display().to_string();
+    let truth = d.join("truth.toml").display().to_string();
+    sheave(&[
+        "simulate",
+        "--robot",
+        &repo("robots/irma4u.toml"),
+        "--scenario",
+        &repo("models/scenarios/irma4u-tension-aware.toml"),
+        "--trajectory",
+        &repo("models/trajectories/irma4u-scan.toml"),
+        "--samples",
+        "6000",
+        "--seed",
+        "5",
+        "-o",
+        &data,
+        "--truth",
+        &truth,
+    ]);
+    let text = std::fs::read_to_string(&data).unwrap();
+    assert_eq!(text.lines().count(), 6001, "header + 6000 samples");
+    assert!(
+        std::fs::read_to_string(&truth)
+            .unwrap()
+            .contains("tension_noise")
+    );
+
+    let fitted = d.join("fitted").display().to_string();
+    let out = sheave(&[
+        "fit-errors",
+        "--robot",
+        &repo("robots/irma4u.toml"),
+        "--data",
+        &data,
+        "-o",
+        &fitted,
+        "--plots",
+    ]);
+    assert!(
+        out.contains("Cable-length error models [cm]") && out.contains("fit quality"),
+        "{out}"
+    );
+    for f in [
+        "constant.toml",
+        "linear.toml",
+        "inverse.toml",
+        "polynomial.toml",
+        "plots/l_1.svg",
+        "plots/sigma_4.svg",
+    ] {
+        assert!(Path::new(&fitted).join(f).exists(), "{f} written");
+    }
+    // The fitted files are ready to use.
+    for kind in ["constant", "linear", "inverse", "polynomial"] {
+        let model = Path::new(&fitted)
+            .join(format!("{kind}.toml"))
+            .display()
+            .to_string();
+        let json = sheave(&[
+            "estimate",
+            "--robot",
+            &repo("robots/irma4u.toml"),
+            "--errors",
+            &model,
+            "--data",
+            &data,
+            "--json",
+        ]);
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+        assert_eq!(v["samples"], 6000);
+        assert_eq!(v["converged"], 1.0, "{kind}: {json}");
+        assert!(v["pos_err_mean"].as_f64().unwrap() < 0.01, "{kind}: {json}");
+        for key in [
+            "pos_err_max",
+            "ori_err_mean",
+            "ori_err_max",
+            "iter_mean",
+            "iter_max",
+            "time_mean_us",
+            "time_max_us",
+        ] {
+            assert!(v[key].is_number(), "{key} in {json}");
+        }
+    }
+}
+
+#[test]
+fn reproduce_tension_aware_shows_the_paper_pattern() {
+    let json = sheave(&["reproduce", "tension-aware", "--samples", "12000", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let get = |m: &str, k: &str| {
+        v[m][k]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{m}.{k} in {json}"))
+    };
+    for m in ["constant", "linear", "inverse"] {
+        for k in [
+            "pos_err_mean",
+            "pos_err_max",
+            "ori_err_mean",
+            "ori_err_max",
+            "time_mean_us",
+            "time_max_us",
+            "iter_mean",
+            "iter_max",
+        ] {
+            assert!(get(m, k).is_finite(), "{m}.{k}");
+        }
+    }
+    // Comparable accuracy, far fewer iterations with the tension-aware models.
+    for m in ["linear", "inverse"] {
+        assert!(
+            get(m, "pos_err_mean") < 1.25 * get("constant", "pos_err_mean"),
+            "{json}"
+        );
+        assert!(
+            get(m, "iter_mean") < 0.6 * get("constant", "iter_mean"),
+            "{json}"
+        );
+    }
+    assert!(get("constant", "iter_mean") > 1.5, "{json}");
+}
