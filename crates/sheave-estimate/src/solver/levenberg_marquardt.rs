@@ -75,6 +75,13 @@ impl Solver for LevenbergMarquardt {
             let step = -chol.solve(&n.g);
             let trial_x = x + step;
             iterations += 1;
+            // As in Ceres' TinySolver: a negligible step ends the solve before it is
+            // evaluated (criterion 2); the cost and gradient reported are those at `x`.
+            if step_small(t, &step) {
+                x = trial_x;
+                dx = step;
+                break Status::StepSmall;
+            }
             evaluations += 1;
             let trial = Normal::at(problem, &trial_x);
             let accepted = match &trial {
@@ -100,12 +107,6 @@ impl Solver for LevenbergMarquardt {
                     break Status::StepSmall;
                 }
             } else {
-                if step_small(t, &step) {
-                    // The damped step is negligible and still does not descend: the
-                    // start is (numerically) a minimum.
-                    dx = step;
-                    break Status::StepSmall;
-                }
                 lambda *= nu;
                 nu *= 2.0;
                 if !lambda.is_finite() {
