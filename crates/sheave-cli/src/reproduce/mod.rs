@@ -1,5 +1,6 @@
 //! `sheave reproduce <paper>`: the papers' experiments, run on the simulator.
 
+pub mod dclm;
 pub mod tension_aware;
 
 use std::path::{Path, PathBuf};
@@ -9,6 +10,8 @@ use std::path::{Path, PathBuf};
 pub enum Paper {
     /// The tension-aware error-models paper on IRMA4U: Tables 1 and 2.
     TensionAware(tension_aware::Args),
+    /// The DCLM paper on IPAnema 3: Table 4, Figs. 6-7 (--realtime: 1 ms controller).
+    Dclm(dclm::Args),
 }
 
 /// Arguments of `sheave reproduce`.
@@ -23,6 +26,7 @@ pub struct ReproduceArgs {
 pub fn run(a: &ReproduceArgs) -> Result<(), String> {
     match &a.paper {
         Paper::TensionAware(x) => tension_aware::run(x),
+        Paper::Dclm(x) => dclm::run(x),
     }
 }
 
