@@ -5,7 +5,7 @@ use crate::EvalError;
 use crate::channel::{Builtin, ResidualKind};
 use crate::channel_set::ChannelSet;
 use crate::dataset::{Dataset, DatasetError};
-use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver, Status};
+use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -439,9 +439,4 @@ impl Workspace {
     pub fn is_empty(&self) -> bool {
         self.z.is_empty()
     }
-}
-
-/// `true` when a status counts as a failure that the CLI should report.
-pub fn failed(status: Status) -> bool {
-    !status.converged()
 }
