@@ -20,7 +20,7 @@
 use crate::controller::{DclmConfig, DclmController, FkTiming, StandardController};
 use crate::error::ControlError;
 use crate::fk::LengthModel;
-use crate::laser::Dl50;
+use crate::laser::{Dl50, LaserBias};
 use sheave_model::{Pose, PoseFrame, PoseVector, Robot};
 use sheave_sim::{Sample, Scenario, Simulator, Trajectory, TrajectorySource};
 
@@ -64,7 +64,8 @@ pub fn pose_errors(x: &PoseVector, x_d: &PoseVector) -> (f64, f64) {
 }
 
 impl Rig {
-    /// Homes `robot` under `scenario` (seed `seed` for the simulator and the lasers)
+    /// Homes `robot` under `scenario` (seed `seed` for the simulator and the lasers,
+    /// `bias` the DL50s' systematic error)
     /// and calibrates the laser offsets at the home pose: the lasers are read for 1 s
     /// with the platform at home in the homing state (without a payload added after
     /// homing), averaged, and handed to [`DclmController::calibrate_offsets`].
@@ -73,9 +74,10 @@ impl Rig {
         scenario: &Scenario,
         seed: u64,
         cfg: DclmConfig,
+        bias: LaserBias,
     ) -> Result<Rig, ControlError> {
         let sim = Simulator::new(robot, scenario, seed)?;
-        let mut lasers = Dl50::new(robot, seed)?;
+        let mut lasers = Dl50::new(robot, seed, bias)?;
         let mut ctrl = DclmController::new(robot, cfg)?;
         let n = robot.cable_count();
         // Exact distances at the homing state: the true machine at the true home pose,
@@ -269,8 +271,10 @@ pub struct GridPoseResult {
     pub times: (f64, f64),
     /// Largest correction |u_i| at the end (m).
     pub correction_max: f64,
-    /// Largest FK residual-free deviation |delta_l_i| at the last cycle (m).
+    /// Largest deviation |delta_l_i| at the last correction cycle (m).
     pub deviation_max: f64,
+    /// Lowest true cable tension at the two measurements (N).
+    pub tension_min: f64,
 }
 
 /// Runs the grid experiment on `rig`; `progress(done, total)` after each pose.
@@ -312,6 +316,15 @@ pub fn run_grid(
         }
         let ik = pose_errors(&average_pose(&truth), x_d);
         let t_ik = rig.sim.time();
+        let lowest = |sim: &Simulator| {
+            sim.true_state()
+                .equilibrium
+                .tensions
+                .iter()
+                .cloned()
+                .fold(f64::INFINITY, f64::min)
+        };
+        let tension_ik = lowest(&rig.sim);
         // DCLM correction.
         rig.ctrl.enable(rig.sim.time());
         let window = rig.sim.time() + plan.dclm_settle;
@@ -346,6 +359,7 @@ pub fn run_grid(
                 .iter()
                 .fold(0.0, |a, v| a.max(v.abs())),
             deviation_max: rig.ctrl.deviation().iter().fold(0.0, |a, v| a.max(v.abs())),
+            tension_min: tension_ik.min(lowest(&rig.sim)),
         });
         progress(p + 1, plan.poses.len());
     }

@@ -23,16 +23,35 @@ pub const DL50_NEAR_RANGE: f64 = 4.0;
 /// Measuring range with reflector foil (m): 200 mm ... 50,000 mm (Table 2).
 pub const DL50_RANGE: [f64; 2] = [0.2, 50.0];
 
+/// How the DL50's systematic error depends on the distance `d`; `bound(d)` is the
+/// datasheet accuracy (5 mm up to 4 m, the robot file's `laser.accuracy` beyond).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum LaserBias {
+    /// `bound(d) c_i`, `c_i` uniform in [-1, 1] per sensor: a constant offset (within a
+    /// band), entirely absorbed by the home-pose offsets.
+    Constant,
+    /// `bound(d) (c_i / 2 + sin(2 pi d / wavelength + phi_i) / 2)`, `c_i` uniform in
+    /// [-1, 1], `phi_i` uniform: half constant, half a smooth error along the distance
+    /// (*assumed*: a linearity error of the time-of-flight electronics; the wavelength
+    /// is assumed, 2 m in the reproduction), never beyond the datasheet bound.
+    Varying {
+        /// Period of the distance-dependent part (m).
+        wavelength: f64,
+    },
+    /// No systematic error.
+    None,
+}
+
 /// The SICK DL50-P2228 model, one sensor per cable.
 ///
 /// - Repeatability: white Gaussian noise of the robot file's `laser.repeatability`
 ///   (0.25 mm, 1 sigma, "moving average set to slow") on every output.
-/// - Accuracy: a constant bias per sensor, drawn once uniformly in +-`accuracy` of the
-///   range band the distance lies in (+-5 mm up to 4 m, the robot file's +-3 mm
-///   beyond; one draw per band, so a reading that crosses 4 m jumps). *Assumed*: the
-///   datasheet gives a bound, not a distribution; uniform is the least-informed choice.
-///   A constant bias is absorbed by the DCLM paper's offsets `l_off1 + l_off2`, which
-///   are set at the home pose (see [`crate::DclmController::calibrate_offsets`]).
+/// - Accuracy: a systematic error per sensor within +-`bound(d)` (+-5 mm up to 4 m,
+///   the robot file's +-3 mm beyond), see [`LaserBias`]. *Assumed*: the datasheet
+///   gives a bound, not a distribution or its dependence on distance. A constant bias
+///   is absorbed by the DCLM paper's offsets `l_off1 + l_off2`, which are set at the
+///   home pose (see [`crate::DclmController::calibrate_offsets`]); the part that
+///   varies with the distance is not, and is what limits the corrected accuracy.
 /// - Output period: the robot file's `laser.period` (2.5 ms). A reading at time `t`
 ///   returns the newest output at or before `t` (sample-and-hold); each output samples
 ///   the distance handed to [`Dl50::read`] at the first read after its instant.
@@ -40,8 +59,10 @@ pub const DL50_RANGE: [f64; 2] = [0.2, 50.0];
 pub struct Dl50 {
     repeatability: Vec<f64>,
     period: Vec<f64>,
-    bias_near: Vec<f64>,
-    bias_far: Vec<f64>,
+    accuracy_far: Vec<f64>,
+    constant: Vec<f64>,
+    phase: Vec<f64>,
+    bias: LaserBias,
     last_output: Vec<Option<i64>>,
     held: Vec<f64>,
     rng: ChaCha8Rng,
@@ -50,15 +71,25 @@ pub struct Dl50 {
 impl Dl50 {
     /// One DL50 per cable of `robot` (every cable needs a `[cable.laser]` table),
     /// biases and noise from random seed `seed`.
-    pub fn new(robot: &Robot, seed: u64) -> Result<Dl50, ControlError> {
+    pub fn new(robot: &Robot, seed: u64, bias: LaserBias) -> Result<Dl50, ControlError> {
+        if let LaserBias::Varying { wavelength } = bias
+            && !(wavelength.is_finite() && wavelength > 0.0)
+        {
+            return Err(ControlError::new(
+                "DL50 bias model",
+                format!("wavelength {wavelength} m is not a positive length"),
+                "give the wavelength of the distance-dependent error in m (2 in the reproduction)",
+            ));
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         // Stream 0x1a5e7 ("laser"): independent of the simulator's streams.
         rng.set_stream(0x1a5e7);
         let n = robot.cable_count();
         let mut rep = Vec::with_capacity(n);
         let mut period = Vec::with_capacity(n);
-        let mut near = Vec::with_capacity(n);
         let mut far = Vec::with_capacity(n);
+        let mut constant = Vec::with_capacity(n);
+        let mut phase = Vec::with_capacity(n);
         for c in &robot.cables {
             let Some(l) = &c.sensors.laser else {
                 return Err(ControlError::new(
@@ -87,14 +118,17 @@ impl Dl50 {
             }
             rep.push(l.repeatability);
             period.push(l.period);
-            near.push(DL50_ACCURACY_NEAR * (2.0 * rng.random::<f64>() - 1.0));
-            far.push(l.accuracy * (2.0 * rng.random::<f64>() - 1.0));
+            far.push(l.accuracy);
+            constant.push(2.0 * rng.random::<f64>() - 1.0);
+            phase.push(std::f64::consts::TAU * rng.random::<f64>());
         }
         Ok(Dl50 {
             repeatability: rep,
             period,
-            bias_near: near,
-            bias_far: far,
+            accuracy_far: far,
+            constant,
+            phase,
+            bias,
             last_output: vec![None; n],
             held: vec![0.0; n],
             rng,
@@ -103,8 +137,7 @@ impl Dl50 {
 
     /// A sensor without bias (for tests and for isolating the noise).
     pub fn without_bias(mut self) -> Dl50 {
-        self.bias_near.iter_mut().for_each(|b| *b = 0.0);
-        self.bias_far.iter_mut().for_each(|b| *b = 0.0);
+        self.bias = LaserBias::None;
         self
     }
 
@@ -124,12 +157,20 @@ impl Dl50 {
         self.held.is_empty()
     }
 
-    /// The bias (m) of sensor `k` (0-based) at distance `distance` (m).
+    /// The systematic error (m) of sensor `k` (0-based) at distance `distance` (m).
     pub fn bias(&self, k: usize, distance: f64) -> f64 {
-        if distance <= DL50_NEAR_RANGE {
-            self.bias_near[k]
+        let bound = if distance <= DL50_NEAR_RANGE {
+            DL50_ACCURACY_NEAR
         } else {
-            self.bias_far[k]
+            self.accuracy_far[k]
+        };
+        match self.bias {
+            LaserBias::None => 0.0,
+            LaserBias::Constant => bound * self.constant[k],
+            LaserBias::Varying { wavelength } => {
+                let w = (std::f64::consts::TAU * distance / wavelength + self.phase[k]).sin();
+                bound * 0.5 * (self.constant[k] + w)
+            }
         }
     }
 
@@ -266,7 +307,9 @@ mod tests {
     #[test]
     fn dl50_holds_outputs_for_the_period_and_has_the_published_noise() {
         let r = robot();
-        let mut s = Dl50::new(&r, 7).unwrap().without_bias();
+        let mut s = Dl50::new(&r, 7, LaserBias::Constant)
+            .unwrap()
+            .without_bias();
         let d = vec![8.0; 8];
         let mut out = vec![0.0; 8];
         // Reads at 1 ms: a new output only every 2.5 ms.
@@ -292,25 +335,43 @@ mod tests {
     }
 
     #[test]
-    fn dl50_bias_stays_in_the_datasheet_band() {
+    fn dl50_bias_stays_in_the_datasheet_band_and_varies_only_if_asked() {
         let r = robot();
         let mut any_far = 0.0f64;
         for seed in 0..20 {
-            let s = Dl50::new(&r, seed).unwrap();
-            for k in 0..8 {
-                assert!(s.bias(k, 3.0).abs() <= 5e-3);
-                assert!(s.bias(k, 8.0).abs() <= 3e-3);
-                any_far = any_far.max(s.bias(k, 8.0).abs());
+            for model in [LaserBias::Constant, LaserBias::Varying { wavelength: 2.0 }] {
+                let s = Dl50::new(&r, seed, model).unwrap();
+                for k in 0..8 {
+                    for d in [0.5, 3.0, 3.9] {
+                        assert!(s.bias(k, d).abs() <= 5e-3);
+                    }
+                    for d in [4.1, 8.0, 9.3, 12.0] {
+                        assert!(s.bias(k, d).abs() <= 3e-3);
+                        any_far = any_far.max(s.bias(k, d).abs());
+                    }
+                    let change = (s.bias(k, 8.0) - s.bias(k, 8.5)).abs();
+                    if model == LaserBias::Constant {
+                        assert_eq!(change, 0.0);
+                    }
+                }
             }
         }
         // Biases really are drawn (not all zero) and fill the band.
         assert!(any_far > 2.5e-3, "{any_far}");
+        // The varying error changes by millimetres over half a wavelength.
+        let s = Dl50::new(&r, 3, LaserBias::Varying { wavelength: 2.0 }).unwrap();
+        let spread = (0..8)
+            .map(|k| (s.bias(k, 8.0) - s.bias(k, 9.0)).abs())
+            .fold(0.0, f64::max);
+        assert!(spread > 1e-3, "{spread}");
+        assert!(Dl50::new(&r, 3, LaserBias::Varying { wavelength: 0.0 }).is_err());
+        assert_eq!(Dl50::new(&r, 3, LaserBias::None).unwrap().bias(0, 8.0), 0.0);
     }
 
     #[test]
     fn dl50_refuses_out_of_range_distances() {
         let r = robot();
-        let mut s = Dl50::new(&r, 1).unwrap();
+        let mut s = Dl50::new(&r, 1, LaserBias::Constant).unwrap();
         let mut out = vec![0.0; 8];
         let mut d = vec![8.0; 8];
         d[3] = 0.1;

@@ -26,4 +26,4 @@ pub use closed_loop::{
 pub use controller::{DclmConfig, DclmController, StandardController};
 pub use error::ControlError;
 pub use fk::{FkSolution, ForwardKinematics, LengthModel, StraightLineLength, bounding_box_center};
-pub use laser::{Dl50, Lpf1};
+pub use laser::{Dl50, LaserBias, Lpf1};

@@ -1,8 +1,8 @@
 //! End-to-end: the controllers in closed loop with the simulator on IPAnema 3.
 #![allow(clippy::needless_range_loop)]
 
-use sheave_control::DclmConfig;
 use sheave_control::closed_loop::{GridPlan, Rig, TrackingPlan, run_grid, run_tracking};
+use sheave_control::{DclmConfig, LaserBias};
 use sheave_model::{PoseVector, Robot};
 use sheave_sim::Scenario;
 
@@ -10,19 +10,14 @@ fn root(p: &str) -> String {
     format!("{}/../../{p}", env!("CARGO_MANIFEST_DIR"))
 }
 
-fn rig(scenario: &str, cfg: DclmConfig) -> Rig {
+fn rig(scenario: &str, cfg: DclmConfig, bias: LaserBias) -> Rig {
     let robot = Robot::load(root("robots/ipanema3.toml")).unwrap();
     let sc = Scenario::load(root(scenario)).unwrap();
-    Rig::new(&robot, &sc, 1, cfg).unwrap()
+    Rig::new(&robot, &sc, 1, cfg, bias).unwrap()
 }
 
-#[test]
-fn dclm_beats_ik_with_the_payload_on_a_few_grid_poses() {
-    let mut r = rig(
-        "models/scenarios/ipanema3-ik-payload.toml",
-        DclmConfig::paper(),
-    );
-    let plan = GridPlan {
+fn plan() -> GridPlan {
+    GridPlan {
         poses: vec![
             PoseVector::new(-1.0, -1.0, 0.0, 0.0, 0.0, 0.0),
             PoseVector::new(0.0, 0.5, 0.0, 0.0, 0.0, 0.0),
@@ -34,7 +29,36 @@ fn dclm_beats_ik_with_the_payload_on_a_few_grid_poses() {
         sample_period: 0.1,
         creep_step: 5.0,
         sim_step: 0.05,
+    }
+}
+
+#[test]
+fn dclm_with_a_distance_dependent_laser_error_still_beats_ik_with_the_payload() {
+    let bias = LaserBias::Varying { wavelength: 2.0 };
+    let mut r = rig(
+        "models/scenarios/ipanema3-ik-payload.toml",
+        DclmConfig::paper(),
+        bias,
+    );
+    let res = run_grid(&mut r, &plan(), &mut |_, _| {}).unwrap();
+    let mean = |f: &dyn Fn(&sheave_control::GridPoseResult) -> f64| {
+        res.iter().map(f).sum::<f64>() / res.len() as f64
     };
+    let (ik, dc) = (mean(&|p| p.ik.0), mean(&|p| p.dclm.0));
+    assert!(ik > 1e-2, "IK {ik} m");
+    // The laser error (within +-3 mm) now limits the correction, as in the paper.
+    assert!(dc < 0.3 * ik && dc > 1e-4, "DCLM {dc} m vs IK {ik} m");
+}
+
+#[test]
+fn dclm_beats_ik_with_the_payload_on_a_few_grid_poses() {
+    // Constant laser biases: absorbed by the offsets set at home.
+    let mut r = rig(
+        "models/scenarios/ipanema3-ik-payload.toml",
+        DclmConfig::paper(),
+        LaserBias::Constant,
+    );
+    let plan = plan();
     let res = run_grid(&mut r, &plan, &mut |_, _| {}).unwrap();
     for p in &res {
         // Plain IK: the 73 kg stretch the cables by around 1 cm.
@@ -82,11 +106,13 @@ fn realtime_correction_tracks_a_moving_pose_better_than_ik() {
     let mut a = rig(
         "models/scenarios/ipanema3-ik-payload.toml",
         DclmConfig::realtime(),
+        LaserBias::Constant,
     );
     let ik = run_tracking(&mut a, &short, false, &mut |_, _| {}).unwrap();
     let mut b = rig(
         "models/scenarios/ipanema3-ik-payload.toml",
         DclmConfig::realtime(),
+        LaserBias::Constant,
     );
     let dc = run_tracking(&mut b, &short, true, &mut |_, _| {}).unwrap();
     assert!(ik.position[0] > 5e-3, "{:?}", ik.position);

@@ -15,7 +15,7 @@ use super::shipped;
 use crate::progress;
 use serde_json::json;
 use sheave_control::closed_loop::{GridPlan, GridPoseResult, Rig, TrackingPlan, TrackingResult};
-use sheave_control::{DclmConfig, run_grid, run_tracking};
+use sheave_control::{DclmConfig, LaserBias, run_grid, run_tracking};
 use sheave_model::Robot;
 use sheave_sim::{Scenario, TrajectorySource};
 use std::fmt::Write as _;
@@ -49,6 +49,13 @@ pub struct Args {
     /// Simulator step while the correction runs (s).
     #[arg(long, default_value_t = 0.05)]
     pub sim_step: f64,
+    /// Systematic error of the DL50s: `varying` (half constant, half a sine along the
+    /// distance, assumed), `constant` (absorbed by the home offsets) or `none`.
+    #[arg(long, default_value = "varying")]
+    pub laser_bias: String,
+    /// Wavelength of the `varying` laser error (m, assumed).
+    #[arg(long, default_value_t = 2.0)]
+    pub laser_wavelength: f64,
     /// Random seed (simulator and lasers).
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -131,10 +138,12 @@ fn grid_run(
     plan: &GridPlan,
     cfg: DclmConfig,
     seed: u64,
+    bias: LaserBias,
     label: &str,
 ) -> Result<RunOut, String> {
     let t0 = Instant::now();
-    let mut rig = Rig::new(robot, scenario, seed, cfg).map_err(|e| format!("{label}: {e}"))?;
+    let mut rig =
+        Rig::new(robot, scenario, seed, cfg, bias).map_err(|e| format!("{label}: {e}"))?;
     let pb = progress::bar(plan.poses.len() as u64, label);
     let results = run_grid(&mut rig, plan, &mut |d, _| pb.set_position(d as u64))
         .map_err(|e| format!("{label}: {e}"))?;
@@ -165,6 +174,24 @@ pub fn run(a: &Args) -> Result<(), String> {
         }
         plan.poses.truncate(n);
     }
+    let bias = match a.laser_bias.as_str() {
+        "varying" => LaserBias::Varying {
+            wavelength: a.laser_wavelength,
+        },
+        "constant" => LaserBias::Constant,
+        "none" => LaserBias::None,
+        other => {
+            return Err(format!(
+                "--laser-bias `{other}`: unknown model; use `varying`, `constant` or `none`"
+            ));
+        }
+    };
+    if !(a.laser_wavelength.is_finite() && a.laser_wavelength > 0.0) {
+        return Err(format!(
+            "--laser-wavelength {}: give a positive length in m",
+            a.laser_wavelength
+        ));
+    }
     let mut cfg = DclmConfig::paper();
     cfg.cycle = a.cycle;
     cfg.latency = a.cycle;
@@ -178,8 +205,8 @@ pub fn run(a: &Args) -> Result<(), String> {
     }
 
     let (r0, r1) = std::thread::scope(|s| {
-        let h0 = s.spawn(|| grid_run(&robot, &sc, &plan, cfg, a.seed, "grid, no payload"));
-        let h1 = s.spawn(|| grid_run(&robot, &sc_pl, &plan, cfg, a.seed, "grid, 73 kg"));
+        let h0 = s.spawn(|| grid_run(&robot, &sc, &plan, cfg, a.seed, bias, "grid, no payload"));
+        let h1 = s.spawn(|| grid_run(&robot, &sc_pl, &plan, cfg, a.seed, bias, "grid, 73 kg"));
         (h0.join(), h1.join())
     });
     let r0 = r0.map_err(|_| "the run without payload panicked".to_string())??;
@@ -202,7 +229,7 @@ pub fn run(a: &Args) -> Result<(), String> {
         ],
     ];
     let rt = if a.realtime {
-        Some(realtime(&robot, &sc_pl, a.seed)?)
+        Some(realtime(&robot, &sc_pl, a.seed, bias)?)
     } else {
         None
     };
@@ -307,8 +334,15 @@ fn report(
     );
     let _ = writeln!(
         s,
-        "scenarios `{}` and `{}` (seed {}); controller K_I = 0.4, cycle {} s, blend 1 s, LPF1 0.05 s (assumed), pulley-model FK/IK; simulator step {} s with the correction, {} s creep steps",
-        sc.name, sc_pl.name, a.seed, a.cycle, plan.sim_step, plan.creep_step
+        "scenarios `{}` and `{}` (seed {}); controller K_I = 0.4, cycle {} s, blend 1 s, LPF1 0.05 s (assumed), pulley-model FK/IK; DL50 systematic error `{}` (wavelength {} m, assumed), offsets set at home; simulator step {} s with the correction, {} s creep steps",
+        sc.name,
+        sc_pl.name,
+        a.seed,
+        a.cycle,
+        a.laser_bias,
+        a.laser_wavelength,
+        plan.sim_step,
+        plan.creep_step
     );
     let _ = writeln!(
         s,
@@ -358,6 +392,17 @@ fn report(
             s,
             "FK ({name}): {} correction cycles, {:.1} us mean, {:.1} us max (FK + IK per cycle), {} cold starts",
             r.cycles, r.fk_mean_us, r.fk_max_us, r.cold_starts
+        );
+    }
+    for (name, r) in [("no payload", r0), ("73 kg", r1)] {
+        let t = r
+            .results
+            .iter()
+            .map(|p| p.tension_min)
+            .fold(f64::INFINITY, f64::min);
+        let _ = writeln!(
+            s,
+            "lowest cable tension at a measurement ({name}): {t:.0} N"
         );
     }
     // Creep: the IK error's drift over the run with payload.
@@ -534,7 +579,7 @@ fn heatmaps(r0: &[GridPoseResult], r1: &[GridPoseResult], position: bool) -> Str
                     y0 + panel / 2.0
                 }
             };
-            let cells = 52;
+            let cells = 30;
             let c = panel / cells as f64;
             for j in 0..cells {
                 for i in 0..cells {
@@ -544,7 +589,7 @@ fn heatmaps(r0: &[GridPoseResult], r1: &[GridPoseResult], position: bool) -> Str
                     if v.is_finite() {
                         let _ = writeln!(
                             s,
-                            r#"<rect x="{:.2}" y="{:.2}" width="{:.2}" height="{:.2}" fill="{}"/>"#,
+                            r#"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{}"/>"#,
                             x0 + i as f64 * c,
                             y0 + j as f64 * c,
                             c + 0.3,
@@ -654,7 +699,12 @@ struct Realtime {
 }
 
 /// The 1 ms controller along a moving trajectory with the payload, against plain IK.
-fn realtime(robot: &Robot, sc_pl: &Scenario, seed: u64) -> Result<Realtime, String> {
+fn realtime(
+    robot: &Robot,
+    sc_pl: &Scenario,
+    seed: u64,
+    bias: LaserBias,
+) -> Result<Realtime, String> {
     let t0 = Instant::now();
     // A lap of a 0.8 m circle at 0.1 m/s with a +-0.1 m vertical wave (assumed: it
     // stays inside the grid's workspace), after a 25 s lead-in at its first pose.
@@ -666,7 +716,8 @@ fn realtime(robot: &Robot, sc_pl: &Scenario, seed: u64) -> Result<Realtime, Stri
         } else {
             "real time, IK"
         };
-        let mut rig = Rig::new(robot, sc_pl, seed, cfg).map_err(|e| format!("{label}: {e}"))?;
+        let mut rig =
+            Rig::new(robot, sc_pl, seed, cfg, bias).map_err(|e| format!("{label}: {e}"))?;
         let total = ((plan.lead_in + plan.motion_time()) / cfg.tick) as u64;
         let pb = progress::bar(total, label);
         let r = run_tracking(&mut rig, &plan, dclm, &mut |d, _| pb.set_position(d as u64))
