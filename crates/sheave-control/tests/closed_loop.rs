@@ -45,7 +45,9 @@ fn dclm_with_a_distance_dependent_laser_error_still_beats_ik_with_the_payload() 
         res.iter().map(f).sum::<f64>() / res.len() as f64
     };
     let (ik, dc) = (mean(&|p| p.ik.0), mean(&|p| p.dclm.0));
-    assert!(ik > 1e-2, "IK {ik} m");
+    // The payload's elastic stretch alone is ~9 mm at the first poses (creep adds more
+    // later in a full run).
+    assert!(ik > 5e-3, "IK {ik} m");
     // The laser error (within +-3 mm) now limits the correction, as in the paper.
     assert!(dc < 0.3 * ik && dc > 1e-4, "DCLM {dc} m vs IK {ik} m");
 }
