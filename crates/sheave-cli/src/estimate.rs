@@ -65,6 +65,22 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         .estimate_with_progress(&data, &|k| pb.inc(k))
         .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
+    if let Some((row, e)) = results
+        .iter()
+        .enumerate()
+        .find(|(_, e)| !e.report.status.converged())
+        && results.iter().all(|e| !e.report.status.converged())
+    {
+        let why = match e.report.geometry_error {
+            Some(g) => g.to_string(),
+            None => e.report.status.name().to_string(),
+        };
+        return Err(format!(
+            "{}:{}: no sample converged; the first failed with: {why}; fix: check that the start pose (cmd_* columns, else the robot's home) and the measurements belong to this robot",
+            a.data,
+            data.line(row)
+        ));
+    }
     if let Some(path) = &a.output {
         write_poses(path, &data, &results).map_err(|e| {
             format!(
@@ -85,12 +101,21 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
 pub fn print_summary(s: &Summary) {
     println!("samples: {}", s.samples);
     println!("converged: {:.2} %", 100.0 * s.converged);
+    if !s.failures.is_empty() {
+        let f: Vec<String> = s.failures.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!("failed: {}", f.join(", "));
+    }
     match (s.pos_err_mean, s.pos_err_max, s.ori_err_mean, s.ori_err_max) {
         (Some(pm), Some(px), Some(om), Some(ox)) => {
-            println!("position error: mean {pm:.6} m, max {px:.6} m");
-            println!("orientation error: mean {om:.6} rad, max {ox:.6} rad");
+            let over = if s.gt_samples < s.samples {
+                format!(" (over the {} samples with gt_*)", s.gt_samples)
+            } else {
+                String::new()
+            };
+            println!("position error: mean {pm:.6} m, max {px:.6} m{over}");
+            println!("orientation error: mean {om:.6} rad, max {ox:.6} rad{over}");
         }
-        _ => println!("position/orientation error: no gt_* columns in every row, not computed"),
+        _ => println!("position/orientation error: no row has a complete gt_* pose, not computed"),
     }
     println!("iterations: mean {:.3}, max {}", s.iter_mean, s.iter_max);
     println!(
@@ -108,10 +133,18 @@ fn write_poses(path: &str, data: &Dataset, est: &[SampleEstimate]) -> std::io::R
     let tcol = data.column("t").expect("t is required");
     for (row, e) in est.iter().enumerate() {
         let p = &e.report.pose;
-        let opt = |v: Option<f64>| v.map(|x| format!("{x:.9e}")).unwrap_or_default();
+        // Empty cells for values a failed solve could not compute: never `NaN`.
+        let num = |v: f64, prec: usize| {
+            if v.is_finite() {
+                format!("{v:.prec$e}")
+            } else {
+                String::new()
+            }
+        };
+        let opt = |v: Option<f64>| v.map(|x| num(x, 9)).unwrap_or_default();
         writeln!(
             f,
-            "{},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},{},{},{:.3},{:.6e},{:.6e},{},{}",
+            "{},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},{},{},{:.3},{},{},{},{}",
             data.value(row, tcol),
             p[0],
             p[1],
@@ -122,8 +155,8 @@ fn write_poses(path: &str, data: &Dataset, est: &[SampleEstimate]) -> std::io::R
             e.report.status.name(),
             e.report.iterations,
             e.time_ns as f64 / 1e3,
-            e.report.initial_cost,
-            e.report.final_cost,
+            num(e.report.initial_cost, 6),
+            num(e.report.final_cost, 6),
             opt(e.position_error),
             opt(e.orientation_error),
         )?;

@@ -264,3 +264,16 @@ fn missing_files() {
         "{e}"
     );
 }
+
+#[test]
+fn estimate_from_an_undefined_start_pose() {
+    // The commanded pose puts cable 1's anchor on its swivel axis: every solve starts
+    // where the geometry is undefined, so nothing converges: one located error.
+    let head = format!("{HEAD},cmd_x,cmd_y,cmd_z,cmd_roll,cmd_pitch,cmd_yaw");
+    let row = format!("{ROW},0,-1.08,1.573,0,0,0");
+    let e = estimate("models/irma4u-constant.toml", &dataset(&head, &row));
+    assert!(
+        e.contains("no sample converged") && e.contains("swivel axis") && e.contains(":2:"),
+        "{e}"
+    );
+}

@@ -108,7 +108,7 @@ pub struct Summary {
     pub samples: usize,
     /// Fraction of samples whose solve converged.
     pub converged: f64,
-    /// Mean position error (m), when ground truth was present.
+    /// Mean position error (m) over the samples with ground truth.
     pub pos_err_mean: Option<f64>,
     /// Max position error (m).
     pub pos_err_max: Option<f64>,
@@ -124,6 +124,10 @@ pub struct Summary {
     pub time_mean_us: f64,
     /// Max solve time (us).
     pub time_max_us: f64,
+    /// Samples with a complete ground-truth pose (the error figures are over these).
+    pub gt_samples: usize,
+    /// Failed solves by status name.
+    pub failures: std::collections::BTreeMap<String, usize>,
 }
 
 impl Summary {
@@ -136,17 +140,23 @@ impl Summary {
         let nf = n as f64;
         let mean_max = |f: &dyn Fn(&SampleEstimate) -> Option<f64>| {
             let v: Vec<f64> = est.iter().filter_map(f).collect();
-            if v.len() == n {
+            if v.is_empty() {
+                (None, None)
+            } else {
                 (
-                    Some(v.iter().sum::<f64>() / nf),
+                    Some(v.iter().sum::<f64>() / v.len() as f64),
                     Some(v.iter().cloned().fold(0.0, f64::max)),
                 )
-            } else {
-                (None, None)
             }
         };
         let (pm, px) = mean_max(&|e| e.position_error);
         let (om, ox) = mean_max(&|e| e.orientation_error);
+        let mut failures = std::collections::BTreeMap::new();
+        for e in est.iter().filter(|e| !e.report.status.converged()) {
+            *failures
+                .entry(e.report.status.name().to_string())
+                .or_insert(0) += 1;
+        }
         Summary {
             samples: n,
             converged: est.iter().filter(|e| e.report.status.converged()).count() as f64 / nf,
@@ -158,6 +168,8 @@ impl Summary {
             iter_max: est.iter().map(|e| e.report.iterations).max().unwrap_or(0),
             time_mean_us: est.iter().map(|e| e.time_ns as f64).sum::<f64>() / nf / 1e3,
             time_max_us: est.iter().map(|e| e.time_ns).max().unwrap_or(0) as f64 / 1e3,
+            gt_samples: est.iter().filter(|e| e.position_error.is_some()).count(),
+            failures,
         }
     }
 }

@@ -120,20 +120,7 @@ pub fn rotation_angle(r: &Matrix3<f64>) -> f64 {
 
 /// Rotation matrix `Rz(yaw) Ry(pitch) Rx(roll)`.
 pub fn rotation_rpy(roll: f64, pitch: f64, yaw: f64) -> Matrix3<f64> {
-    let (sr, cr) = roll.sin_cos();
-    let (sp, cp) = pitch.sin_cos();
-    let (sy, cy) = yaw.sin_cos();
-    Matrix3::new(
-        cy * cp,
-        cy * sp * sr - sy * cr,
-        cy * sp * cr + sy * sr,
-        sy * cp,
-        sy * sp * sr + cy * cr,
-        sy * sp * cr - cy * sr,
-        -sp,
-        cp * sr,
-        cp * cr,
-    )
+    PoseFrame::new(&Vector6::new(0.0, 0.0, 0.0, roll, pitch, yaw)).rotation
 }
 
 /// Roll, pitch, yaw of a rotation matrix (the inverse of [`rotation_rpy`]); pitch in

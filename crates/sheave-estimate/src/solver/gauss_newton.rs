@@ -21,18 +21,7 @@ impl Solver for GaussNewton {
         let mut evaluations = 1;
         let mut n = match Normal::at(problem, &x) {
             Ok(n) => n,
-            Err(_) => {
-                return report(
-                    &x,
-                    Status::GeometryUndefined,
-                    0,
-                    1,
-                    f64::NAN,
-                    None,
-                    &dx,
-                    false,
-                );
-            }
+            Err(e) => return failed(&x, e, 0, 1, f64::NAN, &dx),
         };
         let initial_cost = n.cost;
         let mut iterations = 0;
@@ -64,18 +53,7 @@ impl Solver for GaussNewton {
             evaluations += 1;
             n = match Normal::at(problem, &x) {
                 Ok(n) => n,
-                Err(_) => {
-                    return report(
-                        &x,
-                        Status::GeometryUndefined,
-                        iterations,
-                        evaluations,
-                        initial_cost,
-                        None,
-                        &dx,
-                        false,
-                    );
-                }
+                Err(e) => return failed(&x, e, iterations, evaluations, initial_cost, &dx),
             };
         };
         report(

@@ -33,18 +33,7 @@ impl Solver for LevenbergMarquardt {
         let mut evaluations = 1;
         let mut n = match Normal::at(problem, &x) {
             Ok(n) => n,
-            Err(_) => {
-                return report(
-                    &x,
-                    Status::GeometryUndefined,
-                    0,
-                    1,
-                    f64::NAN,
-                    None,
-                    &dx,
-                    false,
-                );
-            }
+            Err(e) => return failed(&x, e, 0, 1, f64::NAN, &dx),
         };
         let initial_cost = n.cost;
         let mut iterations = 0;
@@ -109,7 +98,8 @@ impl Solver for LevenbergMarquardt {
             } else {
                 lambda *= nu;
                 nu *= 2.0;
-                if !lambda.is_finite() {
+                // Damping this large means no step along the gradient lowers the cost.
+                if lambda > 1e16 {
                     break Status::NoDescent;
                 }
             }

@@ -18,7 +18,7 @@ pub use levenberg_marquardt::LevenbergMarquardt;
 use crate::channel::EvalError;
 use nalgebra::{Matrix6, Vector6};
 use serde::{Deserialize, Serialize};
-use sheave_model::{PoseVector, wrap_angle};
+use sheave_model::{GeometryError, PoseVector, wrap_angle};
 
 /// One weighted residual and its Jacobian row.
 #[derive(Clone, Copy, Debug)]
@@ -89,8 +89,11 @@ pub enum Status {
     NonFinite,
     /// Failure: the normal matrix `J^T W J` is not positive definite.
     RankDeficient,
-    /// Failure: the cable geometry is undefined at an iterate.
+    /// Failure: the cable geometry is undefined at an iterate
+    /// ([`SolveReport::geometry_error`] says where).
     GeometryUndefined,
+    /// Failure: a user-defined channel reported an error.
+    ChannelFailed,
     /// Failure: Levenberg-Marquardt could not find a step that lowers the cost.
     NoDescent,
 }
@@ -114,6 +117,7 @@ impl Status {
             Status::NonFinite => "non_finite",
             Status::RankDeficient => "rank_deficient",
             Status::GeometryUndefined => "geometry_undefined",
+            Status::ChannelFailed => "channel_failed",
             Status::NoDescent => "no_descent",
         }
     }
@@ -147,6 +151,8 @@ pub struct SolveReport {
     pub covariance: Option<Matrix6<f64>>,
     /// Numerical rank of `J^T W J` at the end, when the covariance was asked for.
     pub rank: Option<usize>,
+    /// Which cable's geometry was undefined, for [`Status::GeometryUndefined`].
+    pub geometry_error: Option<GeometryError>,
 }
 
 impl SolveReport {
@@ -345,5 +351,33 @@ pub(crate) fn report(
         step_orientation: so,
         covariance: cov,
         rank,
+        geometry_error: None,
     }
+}
+
+/// The report of a solve stopped by an evaluation error at `x`.
+pub(crate) fn failed(
+    x: &PoseVector,
+    err: EvalError,
+    iterations: u32,
+    evaluations: u32,
+    initial_cost: f64,
+    last_step: &Vector6<f64>,
+) -> SolveReport {
+    let (status, geometry_error) = match err {
+        EvalError::Geometry(g) => (Status::GeometryUndefined, Some(g)),
+        EvalError::Channel { .. } => (Status::ChannelFailed, None),
+    };
+    let mut r = report(
+        x,
+        status,
+        iterations,
+        evaluations,
+        initial_cost,
+        None,
+        last_step,
+        false,
+    );
+    r.geometry_error = geometry_error;
+    r
 }
