@@ -38,7 +38,7 @@ use sheave_estimate::{
     AnySolver, Channel, ChannelSet, ChannelSpec, Estimator, EvalContext, EvalError, GaussNewton,
     LevenbergMarquardt, Status, Termination, Workspace,
 };
-use sheave_model::{Pose, PoseFrame, PoseVector, Robot};
+use sheave_model::{PointAnchor, Pose, PoseFrame, PoseVector, Robot};
 
 /// Which cable-length model the FK and the IK use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -90,17 +90,14 @@ impl Channel for StraightLineLength {
         Ok(())
     }
     fn predict(&self, ctx: &mut EvalContext<'_>) -> Result<(f64, [f64; 6]), EvalError> {
+        // The standard model: the straight line from D, i.e. the point-anchor model.
         let c = &ctx.robot().cables[self.cable - 1];
         let (a, off) = ctx.frame().point(&c.platform_anchor);
-        let v = a - c.anchor.entry_point();
-        let l = v.norm();
-        if !(l > 0.0 && l.is_finite()) {
-            return Err(EvalError::Channel {
-                channel: self.label(),
-                message: "the platform anchor coincides with the frame anchor".into(),
-            });
+        let st = PointAnchor {
+            position: c.anchor.entry_point(),
         }
-        Ok((l, ctx.row(&(v / l), &off)))
+        .evaluate(&a, c.index)?;
+        Ok((st.length, ctx.row(&st.length_gradient, &off)))
     }
 }
 

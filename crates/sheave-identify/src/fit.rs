@@ -51,6 +51,10 @@ pub fn bin_peaks(tau: &[f64], err: &[f64], width: f64) -> Bins {
 
 /// Silverman's rule-of-thumb bandwidth `0.9 min(sd, IQR / 1.34) n^(-1/5)` (N).
 pub fn silverman_bandwidth(samples: &[f64]) -> f64 {
+    if samples.len() < 2 {
+        // No spread to measure: a 1 N kernel (assumed), so weights stay defined.
+        return 1.0;
+    }
     let n = samples.len() as f64;
     let mean = samples.iter().sum::<f64>() / n;
     let sd = (samples.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();

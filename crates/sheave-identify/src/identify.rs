@@ -77,7 +77,13 @@ pub fn error_samples(
         ] {
             if let Some(col) = data.column(&name) {
                 if q == Quantity::SwivelAngle && c.anchor.radius() == 0.0 {
-                    continue;
+                    return Err(DatasetError {
+                        file: data.source().to_string(),
+                        line: 1,
+                        column: Some(data.columns()[col].clone()),
+                        message: format!("cable {} has a point anchor, which has no swivel angle", c.index),
+                        hint: "drop the column, or give the cable a swivel_pulley anchor in the robot file".into(),
+                    });
                 }
                 let tc = format!("tau_{}", c.index);
                 let tcol = data.column(&tc).ok_or_else(|| {
