@@ -448,12 +448,15 @@ impl DclmController {
             }
             // 2. A new snapshot: Eq. 2, FK, IK, deviation.
             if t >= self.next_snapshot - eps && self.pending.is_none() {
-                let (lref, wrap) = if self.cfg.filter_reference {
-                    let r = self.lpf_ref.update(&self.l_d, dt).to_vec();
-                    let w = self.lpf_wrap.update(&self.wrap, dt).to_vec();
-                    (r, w)
+                // Borrowed, not copied: a 1 ms cycle allocates nothing.
+                if self.cfg.filter_reference {
+                    self.lpf_ref.update(&self.l_d, dt);
+                    self.lpf_wrap.update(&self.wrap, dt);
+                }
+                let (lref, wrap): (&[f64], &[f64]) = if self.cfg.filter_reference {
+                    (self.lpf_ref.output(), self.lpf_wrap.output())
                 } else {
-                    (self.l_d.clone(), self.wrap.clone())
+                    (&self.l_d, &self.wrap)
                 };
                 for k in 0..n {
                     self.l_hat[k] = wrap[k] + self.offsets[k] + laser_s[k];
