@@ -105,6 +105,18 @@ fn left_handed_frame_and_bad_radius_and_index_gap() {
     let t = irma().replacen("index = 3", "index = 5", 1);
     let e = fails(&["check", s(&tmp("gap.toml", &t))]);
     assert!(e.contains("index 5 is outside 1..=4"), "{e}");
+    let t = irma()
+        .replacen("d = [1.066, 1.155, 1.839]", "d = [1.065, -1.155, 1.839]", 1)
+        .replacen(
+            "platform_anchor = [0.075, 0.075, 0.266]",
+            "platform_anchor = [0.075, -0.075, 0.266]",
+            1,
+        );
+    let e = fails(&["check", s(&tmp("duplicate.toml", &t))]);
+    assert!(
+        e.contains("cable 2 runs between the same frame and platform anchors as cable 1"),
+        "{e}"
+    );
     let t = irma().replacen("mass = 12.992", "mass = nan", 1);
     let e = fails(&["check", s(&tmp("nan.toml", &t))]);
     assert!(

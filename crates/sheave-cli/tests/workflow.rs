@@ -156,3 +156,36 @@ fn reproduce_tension_aware_shows_the_paper_pattern() {
     }
     assert!(get("constant", "iter_mean") > 1.5, "{json}");
 }
+
+#[test]
+fn reproduce_dclm_json_has_the_issue_keys() {
+    let json = sheave(&["reproduce", "dclm", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    for run in ["ik", "dclm", "ik_payload", "dclm_payload"] {
+        for k in [
+            "pos_mean_mm",
+            "pos_min_mm",
+            "pos_max_mm",
+            "pos_std_mm",
+            "ori_mean_deg",
+            "ori_min_deg",
+            "ori_max_deg",
+            "ori_std_deg",
+        ] {
+            assert!(
+                v[run][k].as_f64().is_some_and(f64::is_finite),
+                "{run}.{k} in {json}"
+            );
+        }
+    }
+    // The correction removes most of the payload's stretch and creep.
+    assert!(
+        v["dclm_payload"]["pos_mean_mm"].as_f64().unwrap()
+            < 0.3 * v["ik_payload"]["pos_mean_mm"].as_f64().unwrap(),
+        "{json}"
+    );
+    assert!(
+        v["improvement_pos"].is_number() && v["improvement_pos_payload"].as_f64().unwrap() > 50.0,
+        "{json}"
+    );
+}

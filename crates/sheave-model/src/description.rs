@@ -440,6 +440,7 @@ fn validate(raw: RobotFile, ck: &Checker<'_>) -> Result<Robot, DescriptionError>
     }
 
     let mut cables = Vec::with_capacity(n);
+    let index_spans: Vec<Range<usize>> = cables_raw.iter().map(|c| c.index.span()).collect();
     for c in cables_raw {
         let ix = *c.index.get_ref() as usize;
         let key = |k: &str| format!("cable[{ix}].{k}");
@@ -637,6 +638,27 @@ fn validate(raw: RobotFile, ck: &Checker<'_>) -> Result<Robot, DescriptionError>
             tension_max,
             sensors,
         });
+    }
+
+    // Two cables between the same pair of points are one cable described twice (a
+    // copy-paste slip): they would make the length Jacobian rank-deficient.
+    for (b, cb) in cables.iter().enumerate() {
+        for ca in &cables[..b] {
+            let same = (ca.anchor.entry_point() - cb.anchor.entry_point()).norm() < 1e-9
+                && (ca.platform_anchor - cb.platform_anchor).norm() < 1e-9;
+            if same {
+                let span = index_spans[b].clone();
+                return Err(ck.err(
+                    span,
+                    &format!("cable[{}]", cb.index),
+                    format!(
+                        "cable {} runs between the same frame and platform anchors as cable {}",
+                        cb.index, ca.index
+                    ),
+                    "give each cable its own frame or platform anchor, or remove the duplicate",
+                ));
+            }
+        }
     }
 
     // Actuated coordinates: all six unless under-actuated, where one per cable.
