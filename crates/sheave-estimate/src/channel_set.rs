@@ -12,7 +12,7 @@ use crate::channel::Channel;
 use crate::error_model::ErrorModel;
 use serde::Deserialize;
 use sheave_model::Robot;
-use sheave_model::description::{DescriptionError, line_column, toml_error};
+use sheave_model::description::{DescriptionError, line_column, read_file, toml_error};
 use std::path::Path;
 use toml::Spanned;
 
@@ -97,16 +97,11 @@ impl ChannelSet {
 
     /// Reads an error-model file and checks it against `robot`.
     pub fn load(path: impl AsRef<Path>, robot: &Robot) -> Result<ChannelSet, DescriptionError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| DescriptionError {
-            file: file.clone(),
-            line: 0,
-            column: 0,
-            key: String::new(),
-            message: format!("cannot read the error-model file: {e}"),
-            hint: "check the path; the shipped models are in models/".into(),
-        })?;
+        let (text, file) = read_file(
+            path.as_ref(),
+            "error-model file",
+            "the shipped models are in models/",
+        )?;
         ChannelSet::from_toml_str(&text, &file, robot)
     }
 

@@ -208,6 +208,38 @@ pub struct ChannelModels {
     pub floor: f64,
 }
 
+impl ChannelModels {
+    /// The linear model as the paper prints it, `a - |b| tau`, in units of `1/scale`
+    /// of SI (`scale` = 100 for cm, 180/pi for degrees); `-` when there is none.
+    pub fn linear_text(&self, scale: f64) -> String {
+        self.linear
+            .as_ref()
+            .map(|f| {
+                format!(
+                    "{:.4} - {:.4} tau",
+                    f.coefficients[0] * scale,
+                    -f.coefficients[1] * scale
+                )
+            })
+            .unwrap_or_else(|| "-".into())
+    }
+
+    /// The inverse model as the paper prints it, `d + c/tau`, scaled as
+    /// [`ChannelModels::linear_text`].
+    pub fn inverse_text(&self, scale: f64) -> String {
+        self.inverse
+            .as_ref()
+            .map(|f| {
+                format!(
+                    "{:.4} + {:.4}/tau",
+                    f.coefficients[1] * scale,
+                    f.coefficients[0] * scale
+                )
+            })
+            .unwrap_or_else(|| "-".into())
+    }
+}
+
 /// Identifies constant, linear, inverse and polynomial models of every channel.
 pub fn identify(samples: Vec<ErrorSamples>, opt: &Options) -> Vec<ChannelModels> {
     samples
@@ -370,28 +402,7 @@ pub fn table1(models: &[ChannelModels]) -> String {
             "cable", "StD", "linear", "inverse"
         );
         for m in models.iter().filter(|m| m.samples.quantity == q) {
-            let lin = m
-                .linear
-                .as_ref()
-                .map(|f| {
-                    format!(
-                        "{:.4} - {:.4} tau",
-                        f.coefficients[0] * scale,
-                        -f.coefficients[1] * scale
-                    )
-                })
-                .unwrap_or_else(|| "-".into());
-            let inv = m
-                .inverse
-                .as_ref()
-                .map(|f| {
-                    format!(
-                        "{:.4} + {:.4}/tau",
-                        f.coefficients[1] * scale,
-                        f.coefficients[0] * scale
-                    )
-                })
-                .unwrap_or_else(|| "-".into());
+            let (lin, inv) = (m.linear_text(scale), m.inverse_text(scale));
             s += &format!(
                 "{:<6} {:>10.4}  {:<28} {:<28}\n",
                 m.samples.cable.unwrap_or(0),

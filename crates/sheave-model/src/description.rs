@@ -89,6 +89,28 @@ impl fmt::Display for DescriptionError {
 
 impl std::error::Error for DescriptionError {}
 
+/// Reads a text file for a loader; the error names the file, what it was (`what`, e.g.
+/// "robot file") and where the shipped ones are (`shipped`). Returns the text and the
+/// file name as errors should show it.
+pub fn read_file(
+    path: &Path,
+    what: &str,
+    shipped: &str,
+) -> Result<(String, String), DescriptionError> {
+    let file = path.display().to_string();
+    match std::fs::read_to_string(path) {
+        Ok(text) => Ok((text, file)),
+        Err(e) => Err(DescriptionError {
+            file,
+            line: 0,
+            column: 0,
+            key: String::new(),
+            message: format!("cannot read the {what}: {e}"),
+            hint: format!("check the path; {shipped}"),
+        }),
+    }
+}
+
 /// Where a byte span starts, as (line, column), both 1-based.
 pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(text.len());
@@ -336,16 +358,11 @@ impl Checker<'_> {
 impl Robot {
     /// Reads and validates a robot description file.
     pub fn load(path: impl AsRef<Path>) -> Result<Robot, DescriptionError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| DescriptionError {
-            file: file.clone(),
-            line: 0,
-            column: 0,
-            key: String::new(),
-            message: format!("cannot read the robot file: {e}"),
-            hint: "check the path; the shipped robots are in robots/".into(),
-        })?;
+        let (text, file) = read_file(
+            path.as_ref(),
+            "robot file",
+            "the shipped robots are in robots/",
+        )?;
         Robot::from_toml_str(&text, &file)
     }
 

@@ -284,35 +284,14 @@ fn text_report(
         for m in models.iter().filter(|m| m.samples.quantity == q) {
             let c = m.samples.cable.unwrap_or(1);
             let p = paper[c - 1];
-            let lin = m
-                .linear
-                .as_ref()
-                .map(|f| {
-                    format!(
-                        "{:.4} {:+.4} tau",
-                        f.coefficients[0] * scale,
-                        f.coefficients[1] * scale
-                    )
-                })
-                .unwrap_or_else(|| "-".into());
-            let inv = m
-                .inverse
-                .as_ref()
-                .map(|f| {
-                    format!(
-                        "{:.4} + {:.3}/tau",
-                        f.coefficients[1] * scale,
-                        f.coefficients[0] * scale
-                    )
-                })
-                .unwrap_or_else(|| "-".into());
+            let (lin, inv) = (m.linear_text(scale), m.inverse_text(scale));
             let _ = writeln!(
                 s,
                 "{:<6}{:>8.3} [{:>6.2}]  {:<44}{:<40}",
                 c,
                 m.std * scale,
                 p[0],
-                format!("{lin} [{} {:+} tau]", p[1], p[2]),
+                format!("{lin} [{} - {} tau]", p[1], -p[2]),
                 format!("{inv} [{} + {}/tau]", p[3], p[4]),
             );
         }

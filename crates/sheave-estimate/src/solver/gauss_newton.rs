@@ -26,17 +26,8 @@ impl Solver for GaussNewton {
         let initial_cost = n.cost;
         let mut iterations = 0;
         let status = loop {
-            if !n.finite {
-                break Status::NonFinite;
-            }
-            if t.residual_tolerance && n.within_tolerance {
-                break Status::ResidualsWithinTolerance;
-            }
-            if gradient_small(t, &n) {
-                break Status::GradientSmall;
-            }
-            if iterations >= t.max_iterations {
-                break Status::IterationLimit;
+            if let Some(stop) = stop_before_step(t, &n, iterations) {
+                break stop;
             }
             let Some(chol) = n.h.cholesky() else {
                 break Status::RankDeficient;

@@ -41,17 +41,8 @@ impl Solver for LevenbergMarquardt {
         let mut lambda = self.initial_damping;
         let mut nu = 2.0;
         let status = loop {
-            if !n.finite {
-                break Status::NonFinite;
-            }
-            if t.residual_tolerance && n.within_tolerance {
-                break Status::ResidualsWithinTolerance;
-            }
-            if gradient_small(t, &n) {
-                break Status::GradientSmall;
-            }
-            if iterations >= t.max_iterations {
-                break Status::IterationLimit;
+            if let Some(stop) = stop_before_step(t, &n, iterations) {
+                break stop;
             }
             let mut a = n.h;
             for k in 0..6 {

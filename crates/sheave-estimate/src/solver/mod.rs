@@ -279,6 +279,23 @@ pub(crate) fn step_norms(dx: &Vector6<f64>) -> (f64, f64) {
     (dx.fixed_rows::<3>(0).norm(), dx.fixed_rows::<3>(3).norm())
 }
 
+/// The criteria checked at every iterate before a step is taken, in the paper's order
+/// of precedence: non-finite values, residuals within tolerance (criterion 4, also at
+/// the start), small gradient (3), iteration limit (1).
+pub(crate) fn stop_before_step(t: &Termination, n: &Normal, iterations: u32) -> Option<Status> {
+    if !n.finite {
+        Some(Status::NonFinite)
+    } else if t.residual_tolerance && n.within_tolerance {
+        Some(Status::ResidualsWithinTolerance)
+    } else if gradient_small(t, n) {
+        Some(Status::GradientSmall)
+    } else if iterations >= t.max_iterations {
+        Some(Status::IterationLimit)
+    } else {
+        None
+    }
+}
+
 pub(crate) fn gradient_small(t: &Termination, n: &Normal) -> bool {
     let (gp, go) = n.gradient_norms();
     matches!((t.gradient_position, t.gradient_orientation), (Some(a), Some(b)) if gp <= a && go <= b)
