@@ -212,6 +212,27 @@ impl GridPlan {
                 "use models/trajectories/ipanema3-grid.toml or another `type = \"grid\"` file",
             ));
         };
+        // The same checks as the trajectory's own expansion, so that no grid file can
+        // make the plan divide by zero, wait forever or visit no pose.
+        let finite = x
+            .iter()
+            .chain(y)
+            .chain([z, settle, record, sample_period, settle_step])
+            .all(|v| v.is_finite());
+        if !finite || x.is_empty() || y.is_empty() || *sample_period <= 0.0 || *settle_step <= 0.0 {
+            return Err(ControlError::new(
+                src.path.display().to_string(),
+                "a grid needs non-empty finite `x` and `y`, finite times and positive `sample_period` and `settle_step`",
+                "see models/trajectories/ipanema3-grid.toml",
+            ));
+        }
+        if !(dclm_settle.is_finite() && dclm_settle >= 0.0) {
+            return Err(ControlError::new(
+                "--settle",
+                format!("the correction's settle time {dclm_settle} s is not a time"),
+                "give a non-negative time in s (the paper: 25)",
+            ));
+        }
         let ik_settle = settle - dclm_settle - record;
         let ok = ik_settle >= 0.0 && sim_step > 0.0 && *record > 0.0;
         if !ok {

@@ -145,6 +145,33 @@ impl Scenario {
     /// Validates every effect against `robot` and folds them into [`Perturbations`].
     pub fn perturbations(&self, robot: &Robot) -> Result<Perturbations, SimError> {
         let mut p = Perturbations::none(robot.cable_count());
+        // Effects whose parameters replace, rather than add to, an earlier instance: a
+        // second one would silently win while the truth file listed both.
+        const SINGLE: [&str; 8] = [
+            "elasticity",
+            "sag",
+            "swivel_friction",
+            "ahrs_noise",
+            "yaw_drift",
+            "load_cell_noise",
+            "tracker_noise",
+            "creep",
+        ];
+        for (k, e) in self.effects.iter().enumerate() {
+            let tag = e.typetag_name();
+            if SINGLE.contains(&tag) && self.effects[..k].iter().any(|o| o.typetag_name() == tag) {
+                let loc = self
+                    .locations
+                    .get(k)
+                    .cloned()
+                    .unwrap_or_else(|| format!("effect {}", k + 1));
+                return Err(SimError::new(
+                    loc,
+                    format!("effect `{tag}` appears twice in the scenario"),
+                    "merge the two into one [[effect]] (per-cable parameters are lists)",
+                ));
+            }
+        }
         for (k, e) in self.effects.iter().enumerate() {
             let ctx = ApplyContext {
                 robot,

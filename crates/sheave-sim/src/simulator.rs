@@ -579,6 +579,9 @@ impl Simulator {
                     let z: f64 = r.sample(StandardNormal);
                     g[k] += if k < 3 { ps } else { rs } * z;
                 }
+                for a in &mut g[3..] {
+                    *a = wrap_angle(*a);
+                }
             }
             Some(g)
         } else {

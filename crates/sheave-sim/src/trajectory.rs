@@ -256,6 +256,14 @@ impl TrajectorySource {
                         "give m/s and s, e.g. speed = 0.01, sample_period = 0.1",
                     ));
                 }
+                if *samples > MAX_STEPS {
+                    return Err(bad(
+                        format!(
+                            "`samples` = {samples} is more than the {MAX_STEPS} a run may hold in memory"
+                        ),
+                        "split the scan into several files, or lower `samples`",
+                    ));
+                }
                 let pts: Vec<PoseVector> = if !waypoints.is_empty() {
                     waypoints
                         .iter()
@@ -307,6 +315,16 @@ impl TrajectorySource {
                     return Err(bad(
                         "a grid needs non-empty finite `x` and `y`, and non-negative `settle`, `record` and positive `sample_period`, `settle_step`".into(),
                         "see models/trajectories/ipanema3-grid.toml",
+                    ));
+                }
+                let per_pose = settle / settle_step + record / sample_period + 2.0;
+                if (x.len() * y.len()) as f64 * per_pose > MAX_STEPS as f64 {
+                    return Err(bad(
+                        format!(
+                            "the grid expands to about {:.3e} steps, more than the {MAX_STEPS} a run may hold",
+                            (x.len() * y.len()) as f64 * per_pose
+                        ),
+                        "lengthen `settle_step` or `sample_period`, or shorten `settle` or `record`",
                     ));
                 }
                 let mut steps = Vec::new();
@@ -421,6 +439,10 @@ fn raster_points(r: &Raster, robot: &Robot) -> Result<Vec<PoseVector>, String> {
     }
     Ok(pts)
 }
+
+/// The most steps one expanded trajectory may hold (about 10 GB of steps): a file
+/// asking for more is refused rather than exhausting memory.
+pub const MAX_STEPS: usize = 100_000_000;
 
 /// Samples a polyline at constant speed, ping-ponging until `n` samples exist. Each
 /// linear segment (and each traversal direction) gets its own id.

@@ -459,3 +459,21 @@ fn correlated_noise_keeps_its_spread_and_envelope() {
         err.windows(2).map(|w| (w[1] - w[0]).abs()).sum::<f64>() / (err.len() - 1) as f64;
     assert!(mean_step < 5e-4, "smooth in time: mean step {mean_step}");
 }
+
+/// An effect whose parameters would replace an earlier instance's is refused, with its
+/// place in the file, instead of silently winning while the truth lists both.
+#[test]
+fn repeated_replacing_effect_is_refused() {
+    let r = robot("irma4u");
+    let text = "name = \"twice\"\n[[effect]]\ntype = \"elasticity\"\nstiffness = [1e5, 1e5, 1e5, 1e5]\n[[effect]]\ntype = \"elasticity\"\nstiffness = [2e5, 2e5, 2e5, 2e5]\n";
+    let sc = Scenario::from_toml_str(text, "twice.toml").unwrap();
+    let e = sc.perturbations(&r).unwrap_err().to_string();
+    assert!(
+        e.contains("appears twice") && e.contains("twice.toml"),
+        "{e}"
+    );
+    // Two tension-noise sources add up, so they may repeat.
+    let text = "name = \"two-noises\"\n[[effect]]\ntype = \"tension_noise\"\nchannel = \"length\"\nenvelopes = [{ model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }]\n[[effect]]\ntype = \"tension_noise\"\nchannel = \"swivel\"\nenvelopes = [{ model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }]\n";
+    let sc = Scenario::from_toml_str(text, "two.toml").unwrap();
+    assert!(sc.perturbations(&r).is_ok());
+}

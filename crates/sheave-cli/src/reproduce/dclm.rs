@@ -228,6 +228,12 @@ pub fn run(a: &Args) -> Result<(), String> {
             improvement(rows[2].ori[0], rows[3].ori[0]),
         ],
     ];
+    if imp.iter().flatten().any(|v| !v.is_finite()) {
+        return Err(format!(
+            "the plain-IK error is zero in scenario `{}` or `{}`, so no improvement can be computed; fix: run with scenarios whose machine differs from the controller's model (elasticity, creep, payload)",
+            a.scenario, a.scenario_payload
+        ));
+    }
     let rt = if a.realtime {
         Some(realtime(&robot, &sc_pl, a.seed, bias)?)
     } else {
