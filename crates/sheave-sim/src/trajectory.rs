@@ -346,8 +346,10 @@ impl TrajectorySource {
                             orientation[1],
                             orientation[2],
                         );
-                        // Settling steps strictly before the first recorded sample at t + settle.
-                        let mut k = 1;
+                        // Settling steps from t (the pose is commanded at once, so it
+                        // settles the full `settle`) strictly before the first recorded
+                        // sample at t + settle.
+                        let mut k = 0;
                         while (k as f64) * settle_step < *settle - 1e-9 {
                             steps.push(Step {
                                 t: t + k as f64 * settle_step,
@@ -642,7 +644,9 @@ mod tests {
         let s = src.steps(&robot, None).unwrap();
         let rec: Vec<&Step> = s.iter().filter(|s| s.record).collect();
         assert_eq!(rec.len(), 12);
-        assert_eq!(s.len(), 12 + 6); // one settling step (t + 5 s) per pose
+        // Two settling steps per pose: the command at t and t + 5 s, so each pose
+        // settles the full 10 s.
+        assert_eq!(s.len(), 12 + 12);
         // Serpentine: the second row starts at x = 1.
         assert_eq!(rec[6].pose[0], 1.0);
         assert!((rec[1].t - 10.5).abs() < 1e-12);
