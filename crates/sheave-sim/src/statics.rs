@@ -1451,7 +1451,19 @@ mod tests {
             None,
             &StaticsOptions::default(),
         );
-        assert!(e.is_err(), "{e:?}");
+        // Refused for its physics (no stable equilibrium, outside the workspace, or a
+        // cable stretched beyond its law), not as invalid input: it is well formed.
+        assert!(
+            matches!(
+                e,
+                Err(StaticsError::NoEquilibrium { .. }
+                    | StaticsError::Unstable { .. }
+                    | StaticsError::OutsideWorkspace { .. }
+                    | StaticsError::Overstretched { .. }
+                    | StaticsError::Geometry(_))
+            ),
+            "{e:?}"
+        );
         let e = forward_statics(
             &m,
             &[1.0, f64::NAN, 1.0, 1.0],
