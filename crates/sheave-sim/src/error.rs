@@ -78,6 +78,14 @@ pub enum StaticsError {
         /// Tension (N).
         tension: f64,
     },
+    /// The elastic catenary of a sagging cable has no solution at the trial pose.
+    #[error("cable {cable}: no elastic catenary fits the span: {message}")]
+    Catenary {
+        /// Cable index (1-based).
+        cable: usize,
+        /// What the catenary solver reported.
+        message: String,
+    },
     /// A bad value reached the solver.
     #[error("invalid input: {0}")]
     Invalid(String),
@@ -128,6 +136,9 @@ impl SimError {
             }
             StaticsError::Overstretched { .. } => {
                 "command longer cables (check the homing and the transmission-ratio parameters)"
+            }
+            StaticsError::Catenary { .. } => {
+                "shorten the commanded length of that cable or move the command inside the workspace"
             }
             StaticsError::Invalid(_) => "give finite values in SI units",
         };

@@ -443,11 +443,9 @@ fn catenary_element(
         };
         let (h, v, sp) = cat
             .solve(xh, z, guess)
-            .map_err(|_| StaticsError::NoEquilibrium {
-                iterations: 0,
-                force_residual: f64::NAN,
-                length_residual: f64::NAN,
-                taut: 0,
+            .map_err(|e| StaticsError::Catenary {
+                cable: c.index,
+                message: e.to_string(),
             })?;
         guess = Some((h, v));
         t_b = if a_upper {
@@ -653,7 +651,9 @@ fn forward_statics_unchecked(
                         break;
                     }
                 }
-                Err(StaticsError::Geometry(_)) => {}
+                // A trial point where the geometry or a catenary is undefined is too long a
+                // step: halve it.
+                Err(StaticsError::Geometry(_) | StaticsError::Catenary { .. }) => {}
                 Err(e) => return Err(e),
             }
             alpha *= 0.5;
@@ -868,7 +868,7 @@ fn primal_newton(
                     accepted = Some((xn, pn));
                     break;
                 }
-                Ok(_) | Err(StaticsError::Geometry(_)) => {}
+                Ok(_) | Err(StaticsError::Geometry(_) | StaticsError::Catenary { .. }) => {}
                 Err(e) => return Err(e),
             }
             alpha *= 0.5;
