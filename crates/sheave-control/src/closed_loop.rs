@@ -194,15 +194,10 @@ impl GridPlan {
         sim_step: f64,
     ) -> Result<GridPlan, ControlError> {
         let Trajectory::Grid {
-            x,
-            y,
-            z,
-            orientation,
             settle,
             record,
             sample_period,
             settle_step,
-            serpentine,
             ..
         } = &src.trajectory
         else {
@@ -212,20 +207,8 @@ impl GridPlan {
                 "use models/trajectories/ipanema3-grid.toml or another `type = \"grid\"` file",
             ));
         };
-        // The same checks as the trajectory's own expansion, so that no grid file can
-        // make the plan divide by zero, wait forever or visit no pose.
-        let finite = x
-            .iter()
-            .chain(y)
-            .chain([z, settle, record, sample_period, settle_step])
-            .all(|v| v.is_finite());
-        if !finite || x.is_empty() || y.is_empty() || *sample_period <= 0.0 || *settle_step <= 0.0 {
-            return Err(ControlError::new(
-                src.path.display().to_string(),
-                "a grid needs non-empty finite `x` and `y`, finite times and positive `sample_period` and `settle_step`",
-                "see models/trajectories/ipanema3-grid.toml",
-            ));
-        }
+        // The grid's own checks and visiting order, shared with the simulator.
+        let poses = src.grid_poses()?;
         if !(dclm_settle.is_finite() && dclm_settle >= 0.0) {
             return Err(ControlError::new(
                 "--settle",
@@ -243,24 +226,6 @@ impl GridPlan {
                 ),
                 "lengthen `settle` in the grid file or shorten the correction's settle time",
             ));
-        }
-        let mut poses = Vec::new();
-        for (row, &yv) in y.iter().enumerate() {
-            let xs: Vec<f64> = if *serpentine && row % 2 == 1 {
-                x.iter().rev().copied().collect()
-            } else {
-                x.clone()
-            };
-            for xv in xs {
-                poses.push(PoseVector::new(
-                    xv,
-                    yv,
-                    *z,
-                    orientation[0],
-                    orientation[1],
-                    orientation[2],
-                ));
-            }
         }
         Ok(GridPlan {
             poses,

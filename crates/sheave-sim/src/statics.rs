@@ -301,6 +301,27 @@ struct Assembled {
     length_res: f64,
 }
 
+/// The next Levenberg damping of the mixed solve after a failed step (from 1e-6 of the
+/// weight, tenfold each time), or `NoEquilibrium` once it exceeds 1e6 times the weight.
+fn raise_damping(
+    mu: f64,
+    weight: f64,
+    iterations: usize,
+    asm: &Assembled,
+    active: &[bool],
+) -> Result<f64, StaticsError> {
+    let mu = if mu == 0.0 { 1e-6 * weight } else { mu * 10.0 };
+    if mu > 1e6 * weight {
+        return Err(StaticsError::NoEquilibrium {
+            iterations,
+            force_residual: asm.force_res,
+            length_residual: asm.length_res,
+            taut: active.iter().filter(|&&a| a).count(),
+        });
+    }
+    Ok(mu)
+}
+
 /// Evaluates residual and Jacobian of the mixed system.
 fn assemble(
     m: &Machine,
@@ -613,15 +634,7 @@ fn forward_statics_unchecked(
         let step = match kk.lu().solve(&rhs) {
             Some(s) if s.iter().all(|v| v.is_finite()) => s,
             _ => {
-                mu = if mu == 0.0 { 1e-6 * weight } else { mu * 10.0 };
-                if mu > 1e6 * weight {
-                    return Err(StaticsError::NoEquilibrium {
-                        iterations,
-                        force_residual: asm.force_res,
-                        length_residual: asm.length_res,
-                        taut: active.iter().filter(|&&a| a).count(),
-                    });
-                }
+                mu = raise_damping(mu, weight, iterations, &asm, &active)?;
                 continue;
             }
         };
@@ -677,15 +690,7 @@ fn forward_statics_unchecked(
                     break;
                 }
                 // Otherwise regularise and retry.
-                mu = if mu == 0.0 { 1e-6 * weight } else { mu * 10.0 };
-                if mu > 1e6 * weight {
-                    return Err(StaticsError::NoEquilibrium {
-                        iterations,
-                        force_residual: asm.force_res,
-                        length_residual: asm.length_res,
-                        taut: active.iter().filter(|&&a| a).count(),
-                    });
-                }
+                mu = raise_damping(mu, weight, iterations, &asm, &active)?;
                 continue;
             }
         };

@@ -231,6 +231,82 @@ impl TrajectorySource {
         })
     }
 
+    /// The poses of a `grid` trajectory in visiting order (serpentine rows if the file
+    /// says so), after checking the grid: non-empty finite `x` and `y`, non-negative
+    /// `settle` and `record`, positive `sample_period` and `settle_step`, and an
+    /// expansion of at most [`MAX_STEPS`] steps. The one place grid files are checked,
+    /// for the simulator's own expansion and for controllers that walk the grid.
+    pub fn grid_poses(&self) -> Result<Vec<PoseVector>, SimError> {
+        let file = self.path.display().to_string();
+        let bad = |what: String, fix: &str| SimError::new(&file, what, fix);
+        let Trajectory::Grid {
+            x,
+            y,
+            z,
+            orientation,
+            settle,
+            record,
+            sample_period,
+            settle_step,
+            serpentine,
+            ..
+        } = &self.trajectory
+        else {
+            return Err(bad(
+                "this trajectory is not a `grid`".into(),
+                "use a `type = \"grid\"` file such as models/trajectories/ipanema3-grid.toml",
+            ));
+        };
+        let finite = x
+            .iter()
+            .chain(y)
+            .chain([z, settle, record, sample_period, settle_step])
+            .all(|v| v.is_finite());
+        if !finite
+            || x.is_empty()
+            || y.is_empty()
+            || *sample_period <= 0.0
+            || *settle_step <= 0.0
+            || *settle < 0.0
+            || *record < 0.0
+        {
+            return Err(bad(
+                "a grid needs non-empty finite `x` and `y`, and non-negative `settle`, `record` and positive `sample_period`, `settle_step`".into(),
+                "see models/trajectories/ipanema3-grid.toml",
+            ));
+        }
+        let expanded =
+            (x.len() * y.len()) as f64 * (settle / settle_step + record / sample_period + 2.0);
+        if expanded > MAX_STEPS as f64 {
+            return Err(bad(
+                format!(
+                    "the grid expands to about {expanded:.3e} steps, more than the {MAX_STEPS} a run may hold"
+                ),
+                "lengthen `settle_step` or `sample_period`, or shorten `settle` or `record`",
+            ));
+        }
+        let mut poses = Vec::with_capacity(x.len() * y.len());
+        for (row, &yv) in y.iter().enumerate() {
+            let reversed = *serpentine && row % 2 == 1;
+            let xs: Box<dyn Iterator<Item = &f64>> = if reversed {
+                Box::new(x.iter().rev())
+            } else {
+                Box::new(x.iter())
+            };
+            for &xv in xs {
+                poses.push(PoseVector::new(
+                    xv,
+                    yv,
+                    *z,
+                    orientation[0],
+                    orientation[1],
+                    orientation[2],
+                ));
+            }
+        }
+        Ok(poses)
+    }
+
     /// Expands the trajectory into steps for `robot`, at most `limit` recorded ones.
     pub fn steps(&self, robot: &Robot, limit: Option<usize>) -> Result<Vec<Step>, SimError> {
         let file = self.path.display().to_string();
@@ -287,95 +363,45 @@ impl TrajectorySource {
                 Ok(scan_steps(&pts, *speed, *sample_period, n))
             }
             Trajectory::Grid {
-                x,
-                y,
-                z,
-                orientation,
                 settle,
                 record,
                 sample_period,
                 settle_step,
-                serpentine,
                 ..
             } => {
-                let vals: Vec<f64> = x
-                    .iter()
-                    .chain(y)
-                    .chain([z, settle, record, sample_period, settle_step])
-                    .copied()
-                    .collect();
-                if vals.iter().any(|v| !v.is_finite())
-                    || x.is_empty()
-                    || y.is_empty()
-                    || *sample_period <= 0.0
-                    || *settle_step <= 0.0
-                    || *settle < 0.0
-                    || *record < 0.0
-                {
-                    return Err(bad(
-                        "a grid needs non-empty finite `x` and `y`, and non-negative `settle`, `record` and positive `sample_period`, `settle_step`".into(),
-                        "see models/trajectories/ipanema3-grid.toml",
-                    ));
-                }
-                let per_pose = settle / settle_step + record / sample_period + 2.0;
-                if (x.len() * y.len()) as f64 * per_pose > MAX_STEPS as f64 {
-                    return Err(bad(
-                        format!(
-                            "the grid expands to about {:.3e} steps, more than the {MAX_STEPS} a run may hold",
-                            (x.len() * y.len()) as f64 * per_pose
-                        ),
-                        "lengthen `settle_step` or `sample_period`, or shorten `settle` or `record`",
-                    ));
-                }
+                let poses = self.grid_poses()?;
                 let mut steps = Vec::new();
                 let mut t = 0.0;
                 let mut recorded = 0usize;
-                let mut pose_id = 0i64;
-                'outer: for (row, &yv) in y.iter().enumerate() {
-                    let xs: Vec<f64> = if *serpentine && row % 2 == 1 {
-                        x.iter().rev().copied().collect()
-                    } else {
-                        x.clone()
-                    };
-                    for xv in xs {
-                        let pose = PoseVector::new(
-                            xv,
-                            yv,
-                            *z,
-                            orientation[0],
-                            orientation[1],
-                            orientation[2],
-                        );
-                        // Settling steps from t (the pose is commanded at once, so it
-                        // settles the full `settle`) strictly before the first recorded
-                        // sample at t + settle.
-                        let mut k = 0;
-                        while (k as f64) * settle_step < *settle - 1e-9 {
-                            steps.push(Step {
-                                t: t + k as f64 * settle_step,
-                                pose,
-                                segment: pose_id,
-                                record: false,
-                            });
-                            k += 1;
-                        }
-                        t += settle;
-                        let rec_n = ((record / sample_period).round() as usize).max(1);
-                        for k in 0..rec_n {
-                            if limit.is_some_and(|l| recorded >= l) {
-                                break 'outer;
-                            }
-                            steps.push(Step {
-                                t: t + k as f64 * sample_period,
-                                pose,
-                                segment: pose_id,
-                                record: true,
-                            });
-                            recorded += 1;
-                        }
-                        t += record;
-                        pose_id += 1;
+                'outer: for (pose_id, pose) in (0i64..).zip(poses) {
+                    // Settling steps from t (the pose is commanded at once, so it
+                    // settles the full `settle`) strictly before the first recorded
+                    // sample at t + settle.
+                    let mut k = 0;
+                    while (k as f64) * settle_step < *settle - 1e-9 {
+                        steps.push(Step {
+                            t: t + k as f64 * settle_step,
+                            pose,
+                            segment: pose_id,
+                            record: false,
+                        });
+                        k += 1;
                     }
+                    t += settle;
+                    let rec_n = ((record / sample_period).round() as usize).max(1);
+                    for k in 0..rec_n {
+                        if limit.is_some_and(|l| recorded >= l) {
+                            break 'outer;
+                        }
+                        steps.push(Step {
+                            t: t + k as f64 * sample_period,
+                            pose,
+                            segment: pose_id,
+                            record: true,
+                        });
+                        recorded += 1;
+                    }
+                    t += record;
                 }
                 Ok(steps)
             }
