@@ -1,4 +1,5 @@
-//! Datasets in conventions.md's CSV format, and the truth file.
+//! Datasets in the CSV format of `docs/datasets.md`, and the truth file (an effects
+//! file of `docs/effects.md`: it loads as a scenario and as `estimate --effects`).
 
 use crate::effects::Effect;
 use serde::Serialize;
@@ -174,6 +175,9 @@ impl Dataset {
 /// Homing as the simulator performed it (part of the truth file).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct HomingTruth {
+    /// The scenario's homing tension target (N), when it set one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tension_target: Option<f64>,
     /// True pose at homing.
     pub pose: [f64; 6],
     /// Pose the controller believes it homed at.
@@ -191,7 +195,8 @@ pub struct HomingTruth {
 pub struct Truth<'a> {
     /// Robot name.
     pub robot: String,
-    /// Scenario name.
+    /// Scenario name (the effects file's `name`).
+    #[serde(rename = "name")]
     pub scenario: String,
     /// Trajectory file.
     pub trajectory: String,

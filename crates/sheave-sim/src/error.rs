@@ -157,3 +157,9 @@ impl fmt::Display for SimError {
 }
 
 impl std::error::Error for SimError {}
+
+impl From<sheave_effects::EffectsError> for SimError {
+    fn from(e: sheave_effects::EffectsError) -> Self {
+        SimError::new(e.location, e.message, e.hint)
+    }
+}

@@ -238,6 +238,7 @@ impl Simulator {
         }
         let max_latency = pert.latency.iter().map(|l| l.1).fold(0.0, f64::max);
         let homing = HomingTruth {
+            tension_target: target,
             pose: arr6(&true_home),
             controller_pose: arr6(&ctrl_home),
             tensions: tau_home.clone(),

@@ -67,7 +67,7 @@ fn check(r: &Robot, e: Box<dyn Effect>) {
 /// Compares `base + e` against `base`.
 fn check_on(r: &Robot, base: impl Fn() -> Vec<Box<dyn Effect>>, e: Box<dyn Effect>) {
     let nominal = simulate(r, base(), 7);
-    let claimed: BTreeSet<String> = e.channels(r).iter().map(|c| c.column()).collect();
+    let claimed: BTreeSet<String> = e.signals(r).iter().map(|c| c.column()).collect();
     let name = e.typetag_name().to_string();
     let mut with = base();
     with.push(e);
@@ -200,7 +200,7 @@ fn every_effect_changes_only_its_channels() {
         assert!(tags.contains(t), "{t} not exercised");
     }
     for e in effects {
-        let physical = e.channels(&r).contains(&Channel::Truth(0));
+        let physical = e.signals(&r).contains(&Signal::Truth(0));
         if physical && e.typetag_name() != "elasticity" && e.typetag_name() != "payload" {
             // Machine/model mismatches are simulated with elastic cables (issue 3: with
             // inextensible cables IRMA4U's stiff yaw mode turns a mm into degrees and

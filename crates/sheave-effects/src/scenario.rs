@@ -1,5 +1,14 @@
-//! Scenarios: a TOML file under `models/scenarios/` listing the effects that make the
-//! simulated machine differ from the simple model.
+//! The effects file: a TOML file listing effects in `[[effect]]` tables. The same
+//! format serves three tools (`docs/effects.md`):
+//! - a *scenario* (`models/scenarios/`): the effects the simulator plays;
+//! - a *truth file* (`sheave simulate --truth`): the scenario's effects plus the
+//!   provenance of the run (`robot`, `trajectory`, `seed`, `samples`) and the state at
+//!   homing (`[homing]` `pose`, `tensions`, ...);
+//! - an *effects file* for the estimator (`sheave estimate --effects`), and the
+//!   effects a diagnosis found.
+//!
+//! Each loads in the others: the simulator ignores the recorded homing state (it homes
+//! its own machine), the estimator ignores the provenance.
 //!
 //! ```toml
 //! name = "irma4u-ratio"
@@ -15,13 +24,14 @@
 //! perfect sensors.
 
 use crate::effects::{ApplyContext, Effect, Perturbations};
-use crate::error::SimError;
+use crate::error::EffectsError;
 use serde::{Deserialize, Serialize};
 use sheave_model::Robot;
 use sheave_model::description::line_column;
 use std::path::Path;
 
-/// Homing options.
+/// Homing: options for the simulator, and the state at homing where it is known (a
+/// truth file records it; the estimator's effect model uses it as its reference).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Homing {
@@ -29,19 +39,48 @@ pub struct Homing {
     /// over-constrained robot (N); default: the middle of each cable's limits.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub tension_target: Option<f64>,
+    /// The true platform pose at homing `[x, y, z, roll, pitch, yaw]` (m, rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pose: Option<[f64; 6]>,
+    /// The pose the controller believed at homing (m, rad).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub controller_pose: Option<[f64; 6]>,
+    /// True cable tensions at homing, one per cable (N).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tensions: Option<Vec<f64>>,
+    /// Unstretched cable lengths at homing, one per cable (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unstretched_lengths: Option<Vec<f64>>,
+    /// The encoder readings set at homing, one per cable (m).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub encoder_lengths: Option<Vec<f64>>,
 }
 
-/// A scenario: named list of effects.
+/// An effects file (scenario, truth file, effects for the estimator): a named list of
+/// effects, homing options and state, and the provenance of a simulated run.
 #[derive(Debug, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
-    /// Name.
+    /// Name (`scenario` is accepted for it).
+    #[serde(alias = "scenario")]
     pub name: String,
     /// What it is for.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "String::is_empty")]
     pub description: String,
-    /// Homing options.
-    #[serde(default)]
+    /// Provenance: the robot the file was written for.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<String>,
+    /// Provenance: the trajectory file of a simulated run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<String>,
+    /// Provenance: the random seed of a simulated run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// Provenance: the number of samples a simulated run wrote.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub samples: Option<usize>,
+    /// Homing options and state.
+    #[serde(default, skip_serializing_if = "Homing::is_default")]
     pub homing: Homing,
     /// The effects, in file order.
     #[serde(default, rename = "effect")]
@@ -54,13 +93,29 @@ pub struct Scenario {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ScenarioFile {
+    #[serde(alias = "scenario")]
     name: String,
     #[serde(default)]
     description: String,
     #[serde(default)]
+    robot: Option<String>,
+    #[serde(default)]
+    trajectory: Option<String>,
+    #[serde(default)]
+    seed: Option<u64>,
+    #[serde(default)]
+    samples: Option<usize>,
+    #[serde(default)]
     homing: Homing,
     #[serde(default, rename = "effect")]
     effects: Vec<toml::Spanned<Box<dyn Effect>>>,
+}
+
+impl Homing {
+    /// `true` when nothing is set (the field is then left out of a written file).
+    pub fn is_default(&self) -> bool {
+        *self == Homing::default()
+    }
 }
 
 impl Scenario {
@@ -69,6 +124,10 @@ impl Scenario {
         Scenario {
             name: "nominal".into(),
             description: "no effect and no noise".into(),
+            robot: None,
+            trajectory: None,
+            seed: None,
+            samples: None,
             homing: Homing::default(),
             effects: Vec::new(),
             locations: Vec::new(),
@@ -83,6 +142,10 @@ impl Scenario {
         Scenario {
             name: name.into(),
             description: String::new(),
+            robot: None,
+            trajectory: None,
+            seed: None,
+            samples: None,
             homing: Homing::default(),
             effects,
             locations,
@@ -90,21 +153,21 @@ impl Scenario {
     }
 
     /// Reads a scenario file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, SimError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, EffectsError> {
         let path = path.as_ref();
         let file = path.display().to_string();
         let text = std::fs::read_to_string(path).map_err(|e| {
-            SimError::new(
+            EffectsError::new(
                 &file,
                 format!("cannot read the scenario file: {e}"),
-                "check the path; shipped scenarios are in models/scenarios/",
+                "check the path; shipped scenarios are in models/scenarios/ of the repository",
             )
         })?;
         Scenario::from_toml_str(&text, &file)
     }
 
     /// Parses a scenario; `file` names it in errors.
-    pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, SimError> {
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, EffectsError> {
         let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
             let (line, col) = e
                 .span()
@@ -119,12 +182,11 @@ impl Scenario {
                     crate::effects::TAGS.join(", ")
                 )
             } else if msg.contains("missing field") {
-                "add the key; docs/simulator.md lists each effect's parameters".to_string()
+                "add the key; docs/effects.md lists each effect's parameters".to_string()
             } else {
-                "correct the TOML at that place (docs/simulator.md documents the scenario format)"
-                    .to_string()
+                "correct the TOML at that place (docs/effects.md documents the format)".to_string()
             };
-            SimError::new(format!("{file}:{line}:{col}"), msg, hint)
+            EffectsError::new(format!("{file}:{line}:{col}"), msg, hint)
         })?;
         let mut effects = Vec::with_capacity(raw.effects.len());
         let mut locations = Vec::with_capacity(raw.effects.len());
@@ -136,6 +198,10 @@ impl Scenario {
         Ok(Scenario {
             name: raw.name,
             description: raw.description,
+            robot: raw.robot,
+            trajectory: raw.trajectory,
+            seed: raw.seed,
+            samples: raw.samples,
             homing: raw.homing,
             effects,
             locations,
@@ -143,7 +209,7 @@ impl Scenario {
     }
 
     /// Validates every effect against `robot` and folds them into [`Perturbations`].
-    pub fn perturbations(&self, robot: &Robot) -> Result<Perturbations, SimError> {
+    pub fn perturbations(&self, robot: &Robot) -> Result<Perturbations, EffectsError> {
         let mut p = Perturbations::none(robot.cable_count());
         // Effects whose parameters replace, rather than add to, an earlier instance: a
         // second one would silently win while the truth file listed both.
@@ -165,7 +231,7 @@ impl Scenario {
                     .get(k)
                     .cloned()
                     .unwrap_or_else(|| format!("effect {}", k + 1));
-                return Err(SimError::new(
+                return Err(EffectsError::new(
                     loc,
                     format!("effect `{tag}` appears twice in the scenario"),
                     "merge the two into one [[effect]] (per-cable parameters are lists)",
@@ -187,16 +253,16 @@ impl Scenario {
                     Some((a, b)) => (a.to_string(), b.to_string()),
                     None => (
                         msg.clone(),
-                        "see docs/simulator.md for the effect's parameters".to_string(),
+                        "see docs/effects.md for the effect's parameters".to_string(),
                     ),
                 };
-                SimError::new(loc, format!("effect `{}`: {what}", e.typetag_name()), fix)
+                EffectsError::new(loc, format!("effect `{}`: {what}", e.typetag_name()), fix)
             })?;
         }
         if let Some(t) = self.homing.tension_target
             && !(t.is_finite() && t > 0.0)
         {
-            return Err(SimError::new(
+            return Err(EffectsError::new(
                 format!("scenario `{}`", self.name),
                 format!("homing.tension_target = {t} is not a positive tension"),
                 "give a tension in N inside the cables' limits",

@@ -4,237 +4,19 @@
 //!
 //! Each effect is a serialisable value with a `type` tag (typetag); a scenario lists
 //! them in `[[effect]]` tables. An effect states the dataset channels it perturbs
-//! ([`Effect::channels`]), its physical origin ([`Effect::origin`]) and folds its
+//! ([`Effect::signals`]), its physical origin ([`Effect::origin`]) and folds its
 //! parameters into the [`Perturbations`] the simulator runs on ([`Effect::apply`]).
 //! Parameters are explicit (per-cable arrays have one entry per cable, in index order)
 //! and SI. The same vocabulary of tags is shared with the estimator's model
 //! augmentations for the sim-to-real diagnosis.
 
 use crate::envelope::Envelope;
-use nalgebra::{Matrix3, Vector3};
+pub use crate::perturbations::{CreepParams, PayloadParams, Perturbations, TensionNoiseParams};
+pub use crate::signal::{ChannelGroup, Signal};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use sheave_model::{Robot, rotation_rpy};
 use std::fmt;
-
-/// A dataset channel (a column group of conventions.md's CSV format).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum Channel {
-    /// `l_<i>`: cable length from the winch encoder (1-based cable index).
-    Length(usize),
-    /// `sigma_<i>`: swivel angle.
-    Swivel(usize),
-    /// `tau_<i>`: load-cell tension.
-    Tension(usize),
-    /// `laser_<i>`: laser distance.
-    Laser(usize),
-    /// `roll`, from the AHRS.
-    Roll,
-    /// `pitch`, from the AHRS.
-    Pitch,
-    /// `yaw`, from the AHRS.
-    Yaw,
-    /// `gt_x` ... `gt_yaw` (index 0..6 in pose-vector order), from the tracker.
-    Truth(usize),
-    /// `payload`: the payload mass column.
-    Payload,
-}
-
-impl Channel {
-    /// The CSV column name.
-    pub fn column(&self) -> String {
-        const GT: [&str; 6] = ["gt_x", "gt_y", "gt_z", "gt_roll", "gt_pitch", "gt_yaw"];
-        match self {
-            Channel::Length(i) => format!("l_{i}"),
-            Channel::Swivel(i) => format!("sigma_{i}"),
-            Channel::Tension(i) => format!("tau_{i}"),
-            Channel::Laser(i) => format!("laser_{i}"),
-            Channel::Roll => "roll".into(),
-            Channel::Pitch => "pitch".into(),
-            Channel::Yaw => "yaw".into(),
-            Channel::Truth(k) => GT[*k].into(),
-            Channel::Payload => "payload".into(),
-        }
-    }
-
-    /// Every channel that depends on the machine's true pose or tensions: what a
-    /// physical effect (one that changes the machine rather than a sensor) perturbs.
-    /// The encoder lengths are not among them: under position control they follow the
-    /// command whatever the machine does.
-    pub fn physical(robot: &Robot) -> Vec<Channel> {
-        let mut v = Vec::new();
-        for c in &robot.cables {
-            v.push(Channel::Swivel(c.index));
-            v.push(Channel::Tension(c.index));
-            v.push(Channel::Laser(c.index));
-        }
-        v.extend([Channel::Roll, Channel::Pitch, Channel::Yaw]);
-        v.extend((0..6).map(Channel::Truth));
-        v
-    }
-}
-
-impl fmt::Display for Channel {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.column())
-    }
-}
-
-/// A group of channels, as latency and noise effects name them in files.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ChannelGroup {
-    /// Winch-encoder lengths `l_<i>`.
-    Length,
-    /// Swivel angles `sigma_<i>`.
-    Swivel,
-    /// Load-cell tensions `tau_<i>`.
-    Tension,
-    /// Laser distances `laser_<i>`.
-    Laser,
-    /// AHRS roll, pitch, yaw.
-    Ahrs,
-    /// Tracker ground truth `gt_*`.
-    Truth,
-}
-
-impl ChannelGroup {
-    /// The channels of this group on `robot`.
-    pub fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        let idx = robot.cables.iter().map(|c| c.index);
-        match self {
-            ChannelGroup::Length => idx.map(Channel::Length).collect(),
-            ChannelGroup::Swivel => idx.map(Channel::Swivel).collect(),
-            ChannelGroup::Tension => idx.map(Channel::Tension).collect(),
-            ChannelGroup::Laser => idx.map(Channel::Laser).collect(),
-            ChannelGroup::Ahrs => vec![Channel::Roll, Channel::Pitch, Channel::Yaw],
-            ChannelGroup::Truth => (0..6).map(Channel::Truth).collect(),
-        }
-    }
-}
-
-/// Kelvin-Voigt creep of one cable: the creep strain `eps_c` obeys
-/// `d eps_c/dt = (J tau - eps_c) / T`, so under a held tension it approaches `J tau`
-/// with time constant `T`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct CreepParams {
-    /// Creep compliance `J` (1/N): steady creep strain per newton.
-    pub compliance: f64,
-    /// Retardation time `T` (s).
-    pub retardation_time: f64,
-}
-
-/// Payload added to the platform.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PayloadParams {
-    /// Mass (kg).
-    pub mass: f64,
-    /// Its centre of gravity in the platform frame (m).
-    pub center_of_gravity: Vector3<f64>,
-    /// Added after homing (the DCLM experiment) rather than before.
-    pub after_homing: bool,
-}
-
-/// A tension-dependent noise source.
-#[derive(Clone, Debug, PartialEq)]
-pub struct TensionNoiseParams {
-    /// Which channel group it perturbs (length, swivel or laser).
-    pub group: ChannelGroup,
-    /// Envelope per cable.
-    pub envelopes: Vec<Envelope>,
-    /// Random stream id (the effect's position in the scenario).
-    pub stream: u64,
-    /// Correlation time (s); `None`: independent draws each sample.
-    pub correlation_time: Option<f64>,
-}
-
-/// The aggregate of all effects of a scenario: what the simulator runs on. Every field
-/// defaults to "no effect".
-#[derive(Clone, Debug, PartialEq)]
-pub struct Perturbations {
-    /// Linear stiffness EA per cable (N), `None`: inextensible cables.
-    pub stiffness: Option<Vec<f64>>,
-    /// Toe-region strain and tension per cable (see [`crate::statics::CableLaw`]).
-    pub toe: Option<Vec<(f64, f64)>>,
-    /// Weight per length for sag (N/m), `None`: straight cables.
-    pub sag: Option<Vec<f64>>,
-    /// Transmission-ratio error seen by the length reading only (relative).
-    pub ratio_sensor: Vec<f64>,
-    /// Transmission-ratio error inside the drive (relative).
-    pub ratio_drive: Vec<f64>,
-    /// Homing offset of the length reading only (m).
-    pub homing_sensor: Vec<f64>,
-    /// Homing offset inside the drive (m).
-    pub homing_drive: Vec<f64>,
-    /// Frame-anchor position error per cable (m).
-    pub frame_anchor: Vec<Vector3<f64>>,
-    /// Platform-anchor position error per cable (m, platform frame).
-    pub platform_anchor: Vec<Vector3<f64>>,
-    /// Pulley radius error per cable (m).
-    pub pulley_radius: Vec<f64>,
-    /// Swivel-encoder offset per cable (rad).
-    pub swivel_offset: Vec<f64>,
-    /// Swivel dead band (backlash/friction) half-width per cable, vs tension.
-    pub swivel_friction: Option<Vec<Envelope>>,
-    /// AHRS mounting rotation (sensor frame in the platform frame).
-    pub ahrs_misalignment: Matrix3<f64>,
-    /// AHRS bias (rad).
-    pub ahrs_bias: Vector3<f64>,
-    /// AHRS white-noise standard deviations (rad) and the random stream.
-    pub ahrs_noise: Option<(Vector3<f64>, u64)>,
-    /// Correlation time of the AHRS noise (s); `None`: white.
-    pub ahrs_noise_correlation: Option<f64>,
-    /// Yaw drift rate (rad/s), random-walk intensity (rad/sqrt(s)) and stream.
-    pub yaw_drift: Option<(f64, f64, u64)>,
-    /// Load-cell offset per cable (N).
-    pub load_cell_offset: Vec<f64>,
-    /// Load-cell gain error per cable (relative).
-    pub load_cell_gain: Vec<f64>,
-    /// Load-cell noise standard deviation per cable (N) and stream.
-    pub load_cell_noise: Option<(Vec<f64>, u64)>,
-    /// Tracker noise: position and rotation standard deviations (m, rad), stream.
-    pub tracker_noise: Option<(f64, f64, u64)>,
-    /// Creep per cable and whether it starts in steady state at the homing tensions.
-    pub creep: Option<(Vec<CreepParams>, bool)>,
-    /// Latency per channel group (s).
-    pub latency: Vec<(ChannelGroup, f64)>,
-    /// Tension-dependent noises.
-    pub tension_noise: Vec<TensionNoiseParams>,
-    /// Payload.
-    pub payload: Option<PayloadParams>,
-}
-
-impl Perturbations {
-    /// No effect at all, for a robot with `n` cables.
-    pub fn none(n: usize) -> Self {
-        Perturbations {
-            stiffness: None,
-            toe: None,
-            sag: None,
-            ratio_sensor: vec![0.0; n],
-            ratio_drive: vec![0.0; n],
-            homing_sensor: vec![0.0; n],
-            homing_drive: vec![0.0; n],
-            frame_anchor: vec![Vector3::zeros(); n],
-            platform_anchor: vec![Vector3::zeros(); n],
-            pulley_radius: vec![0.0; n],
-            swivel_offset: vec![0.0; n],
-            swivel_friction: None,
-            ahrs_misalignment: Matrix3::identity(),
-            ahrs_bias: Vector3::zeros(),
-            ahrs_noise: None,
-            ahrs_noise_correlation: None,
-            yaw_drift: None,
-            load_cell_offset: vec![0.0; n],
-            load_cell_gain: vec![0.0; n],
-            load_cell_noise: None,
-            tracker_noise: None,
-            creep: None,
-            latency: Vec::new(),
-            tension_noise: Vec::new(),
-            payload: None,
-        }
-    }
-}
 
 /// Context an effect is applied in.
 pub struct ApplyContext<'a> {
@@ -249,7 +31,7 @@ pub struct ApplyContext<'a> {
 pub trait Effect: fmt::Debug + Send + Sync {
     /// The dataset channels this effect perturbs on `robot`; every other channel is
     /// left exactly as without it.
-    fn channels(&self, robot: &Robot) -> Vec<Channel>;
+    fn signals(&self, robot: &Robot) -> Vec<Signal>;
     /// Its physical origin, one sentence.
     fn origin(&self) -> &'static str;
     /// Validates the parameters against the robot and folds them into `p`. The error
@@ -290,7 +72,7 @@ fn nonneg(v: &[f64], key: &str) -> Result<(), String> {
     }
 }
 
-fn nonzero_cables(robot: &Robot, v: &[f64], f: fn(usize) -> Channel) -> Vec<Channel> {
+fn nonzero_cables(robot: &Robot, v: &[f64], f: fn(usize) -> Signal) -> Vec<Signal> {
     robot
         .cables
         .iter()
@@ -323,8 +105,8 @@ pub struct Elasticity {
 
 #[typetag::serde(name = "elasticity")]
 impl Effect for Elasticity {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        Channel::physical(robot)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        Signal::physical(robot)
     }
     fn origin(&self) -> &'static str {
         "cables are elastic members: tension = EA/L0 * max(0, l - L0), optionally with the soft toe region of fibre ropes"
@@ -366,8 +148,8 @@ pub struct Sag {
 
 #[typetag::serde(name = "sag")]
 impl Effect for Sag {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        Channel::physical(robot)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        Signal::physical(robot)
     }
     fn origin(&self) -> &'static str {
         "cable weight makes each cable hang as Irvine's elastic catenary, changing the end forces on the platform"
@@ -396,11 +178,11 @@ pub struct TransmissionRatio {
 
 #[typetag::serde(name = "transmission_ratio")]
 impl Effect for TransmissionRatio {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
         if self.in_drive {
-            Channel::physical(robot)
+            Signal::physical(robot)
         } else {
-            nonzero_cables(robot, &self.errors, Channel::Length)
+            nonzero_cables(robot, &self.errors, Signal::Length)
         }
     }
     fn origin(&self) -> &'static str {
@@ -440,11 +222,11 @@ pub struct HomingOffset {
 
 #[typetag::serde(name = "homing_offset")]
 impl Effect for HomingOffset {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
         if self.in_drive {
-            Channel::physical(robot)
+            Signal::physical(robot)
         } else {
-            nonzero_cables(robot, &self.offsets, Channel::Length)
+            nonzero_cables(robot, &self.offsets, Signal::Length)
         }
     }
     fn origin(&self) -> &'static str {
@@ -482,8 +264,8 @@ pub struct FrameAnchorError {
 
 #[typetag::serde(name = "frame_anchor")]
 impl Effect for FrameAnchorError {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        Channel::physical(robot)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        Signal::physical(robot)
     }
     fn origin(&self) -> &'static str {
         "frame-anchor (pulley entry point) positions are known only to the accuracy of the geometric calibration"
@@ -510,8 +292,8 @@ pub struct PlatformAnchorError {
 
 #[typetag::serde(name = "platform_anchor")]
 impl Effect for PlatformAnchorError {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        Channel::physical(robot)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        Signal::physical(robot)
     }
     fn origin(&self) -> &'static str {
         "platform-anchor positions are known only to the accuracy of the platform's manufacture and calibration"
@@ -538,8 +320,8 @@ pub struct PulleyRadiusError {
 
 #[typetag::serde(name = "pulley_radius")]
 impl Effect for PulleyRadiusError {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        Channel::physical(robot)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        Signal::physical(robot)
     }
     fn origin(&self) -> &'static str {
         "the cable's centre line runs at a radius set by groove wear and cable diameter, not the drawing's"
@@ -579,8 +361,8 @@ pub struct SwivelOffset {
 
 #[typetag::serde(name = "swivel_offset")]
 impl Effect for SwivelOffset {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        nonzero_cables(robot, &self.offsets, Channel::Swivel)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        nonzero_cables(robot, &self.offsets, Signal::Swivel)
     }
     fn origin(&self) -> &'static str {
         "the swivel encoder is mounted with its zero not exactly at the pulley frame's i axis"
@@ -607,11 +389,11 @@ pub struct SwivelFriction {
 
 #[typetag::serde(name = "swivel_friction")]
 impl Effect for SwivelFriction {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
         robot
             .cables
             .iter()
-            .map(|c| Channel::Swivel(c.index))
+            .map(|c| Signal::Swivel(c.index))
             .collect()
     }
     fn origin(&self) -> &'static str {
@@ -637,8 +419,8 @@ pub struct AhrsMisalignment {
 
 #[typetag::serde(name = "ahrs_misalignment")]
 impl Effect for AhrsMisalignment {
-    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
-        vec![Channel::Roll, Channel::Pitch, Channel::Yaw]
+    fn signals(&self, _robot: &Robot) -> Vec<Signal> {
+        vec![Signal::Roll, Signal::Pitch, Signal::Yaw]
     }
     fn origin(&self) -> &'static str {
         "the AHRS housing is not aligned with the platform frame: it reports R R_m instead of R"
@@ -658,8 +440,8 @@ pub struct AhrsBias {
     pub bias: [f64; 3],
 }
 
-fn axes(v: &[f64; 3]) -> Vec<Channel> {
-    [Channel::Roll, Channel::Pitch, Channel::Yaw]
+fn axes(v: &[f64; 3]) -> Vec<Signal> {
+    [Signal::Roll, Signal::Pitch, Signal::Yaw]
         .into_iter()
         .zip(v)
         .filter(|(_, x)| **x != 0.0)
@@ -669,7 +451,7 @@ fn axes(v: &[f64; 3]) -> Vec<Channel> {
 
 #[typetag::serde(name = "ahrs_bias")]
 impl Effect for AhrsBias {
-    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, _robot: &Robot) -> Vec<Signal> {
         axes(&self.bias)
     }
     fn origin(&self) -> &'static str {
@@ -698,7 +480,7 @@ pub struct AhrsNoise {
 
 #[typetag::serde(name = "ahrs_noise")]
 impl Effect for AhrsNoise {
-    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, _robot: &Robot) -> Vec<Signal> {
         axes(&self.std)
     }
     fn origin(&self) -> &'static str {
@@ -726,8 +508,8 @@ pub struct YawDrift {
 
 #[typetag::serde(name = "yaw_drift")]
 impl Effect for YawDrift {
-    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
-        vec![Channel::Yaw]
+    fn signals(&self, _robot: &Robot) -> Vec<Signal> {
+        vec![Signal::Yaw]
     }
     fn origin(&self) -> &'static str {
         "integrated gyro bias makes the heading drift when the magnetometer is disturbed or disabled"
@@ -750,8 +532,8 @@ pub struct LoadCellOffset {
 
 #[typetag::serde(name = "load_cell_offset")]
 impl Effect for LoadCellOffset {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        nonzero_cables(robot, &self.offsets, Channel::Tension)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        nonzero_cables(robot, &self.offsets, Signal::Tension)
     }
     fn origin(&self) -> &'static str {
         "load-cell zero drift (temperature, mounting preload)"
@@ -776,8 +558,8 @@ pub struct LoadCellGain {
 
 #[typetag::serde(name = "load_cell_gain")]
 impl Effect for LoadCellGain {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        nonzero_cables(robot, &self.errors, Channel::Tension)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        nonzero_cables(robot, &self.errors, Signal::Tension)
     }
     fn origin(&self) -> &'static str {
         "load-cell calibration factor error and the pulley's deflection geometry"
@@ -802,8 +584,8 @@ pub struct LoadCellNoise {
 
 #[typetag::serde(name = "load_cell_noise")]
 impl Effect for LoadCellNoise {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        nonzero_cables(robot, &self.std, Channel::Tension)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        nonzero_cables(robot, &self.std, Signal::Tension)
     }
     fn origin(&self) -> &'static str {
         "electrical noise and vibration on the load-cell bridge (IRMA4U: ~5 N accuracy)"
@@ -828,13 +610,13 @@ pub struct TrackerNoise {
 
 #[typetag::serde(name = "tracker_noise")]
 impl Effect for TrackerNoise {
-    fn channels(&self, _robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, _robot: &Robot) -> Vec<Signal> {
         let mut v = Vec::new();
         if self.position_std != 0.0 {
-            v.extend((0..3).map(Channel::Truth));
+            v.extend((0..3).map(Signal::Truth));
         }
         if self.rotation_std != 0.0 {
-            v.extend((3..6).map(Channel::Truth));
+            v.extend((3..6).map(Signal::Truth));
         }
         v
     }
@@ -880,8 +662,8 @@ fn default_steady() -> CreepStart {
 
 #[typetag::serde(name = "creep")]
 impl Effect for Creep {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        Channel::physical(robot)
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        Signal::physical(robot)
     }
     fn origin(&self) -> &'static str {
         "visco-elastic creep of (fibre) cables: the unstretched length grows with time under load"
@@ -921,7 +703,7 @@ pub struct Latency {
 
 #[typetag::serde(name = "latency")]
 impl Effect for Latency {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
         if self.delay > 0.0 {
             self.channel.channels(robot)
         } else {
@@ -971,7 +753,7 @@ fn check_correlation(t: Option<f64>) -> Result<(), String> {
 
 #[typetag::serde(name = "tension_noise")]
 impl Effect for TensionNoise {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
         self.channel.channels(robot)
     }
     fn origin(&self) -> &'static str {
@@ -1014,9 +796,9 @@ pub struct Payload {
 
 #[typetag::serde(name = "payload")]
 impl Effect for Payload {
-    fn channels(&self, robot: &Robot) -> Vec<Channel> {
-        let mut v = Channel::physical(robot);
-        v.push(Channel::Payload);
+    fn signals(&self, robot: &Robot) -> Vec<Signal> {
+        let mut v = Signal::physical(robot);
+        v.push(Signal::Payload);
         v
     }
     fn origin(&self) -> &'static str {
