@@ -206,6 +206,148 @@ impl Catenary {
     }
 }
 
+/// The unstretched length of a sagging cable found from its span and one end's
+/// tension, with its derivatives: the measurement side of the `sag` effect (an
+/// encoder pays out unstretched length; a load cell reads one end's tension).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SagLength {
+    /// Unstretched length `L0` of the free span (m).
+    pub length: f64,
+    /// `dL0/dx` (horizontal span).
+    pub d_x: f64,
+    /// `dL0/dz` (vertical span, upper end above the lower).
+    pub d_z: f64,
+    /// `dL0/dT` (the measured end's tension, m/N).
+    pub d_tension: f64,
+    /// `dL0/dc` (compliance `c = 1/EA`, m N).
+    pub d_compliance: f64,
+    /// `dL0/dw` (weight per unstretched length, m^2/N).
+    pub d_weight: f64,
+}
+
+/// Solves Irvine's catenary for the end forces `(H, V)` and the unstretched length
+/// `L0` that span `(x, z)` (`x > 0`, `z >= 0` the rise of the upper end) with tension
+/// `tension` at the lower end (`at_lower`) or at the upper end, compliance
+/// `compliance = 1/EA` (1/N, 0 for inextensible) and weight `weight` per unstretched
+/// length (N/m). Newton on the three equations (spans and end tension) from the
+/// straight cable; derivatives by the implicit-function theorem. Below
+/// [`STRAIGHT_LIMIT`] (`W/T`) the straight elastic cable is used (exact to
+/// `O((W/T)^2)`, derivative in `w` zero there).
+pub fn sag_length(
+    x: f64,
+    z: f64,
+    tension: f64,
+    at_lower: bool,
+    compliance: f64,
+    weight: f64,
+) -> Result<SagLength, CatenaryError> {
+    let chord = x.hypot(z);
+    if !(x > 0.0 && z >= 0.0 && chord.is_finite() && tension > 0.0 && tension.is_finite()) {
+        return Err(CatenaryError::Invalid {
+            length: f64::NAN,
+            x,
+            z,
+        });
+    }
+    let c = compliance;
+    let w = weight;
+    let straight = || {
+        let l = chord / (1.0 + c * tension);
+        let f = 1.0 / (1.0 + c * tension);
+        SagLength {
+            length: l,
+            d_x: f * x / chord,
+            d_z: f * z / chord,
+            d_tension: -l * c * f,
+            d_compliance: -l * tension * f,
+            d_weight: 0.0,
+        }
+    };
+    if w * chord <= STRAIGHT_LIMIT * tension {
+        return Ok(straight());
+    }
+    // Unknowns (H, V, L); V is the upper end's vertical force, W = w L.
+    let mut l = chord / (1.0 + c * tension);
+    let mut h = tension * x / chord;
+    let mut v = tension * z / chord + if at_lower { w * l } else { 0.0 };
+    let eval = |h: f64, v: f64, l: f64| {
+        let wt = w * l;
+        let tu = h.hypot(v);
+        let tl = h.hypot(v - wt);
+        let asd = (v / h).asinh() - ((v - wt) / h).asinh();
+        let fx = h * l * c + (h / w) * asd;
+        let fz = v * l * c - wt * l * c / 2.0 + (tu - tl) / w;
+        let ft = if at_lower { tl } else { tu };
+        // Jacobian rows d/d(H, V, L) and columns d/d(c, w).
+        let jx = [
+            l * c + asd / w - (v / tu - (v - wt) / tl) / w,
+            (h / w) * (1.0 / tu - 1.0 / tl),
+            h * c + h / tl,
+        ];
+        let jz = [
+            (h / tu - h / tl) / w,
+            l * c + (v / tu - (v - wt) / tl) / w,
+            v * c - wt * c + (v - wt) / tl,
+        ];
+        let jt = if at_lower {
+            [h / tl, (v - wt) / tl, -(v - wt) * w / tl]
+        } else {
+            [h / tu, v / tu, 0.0]
+        };
+        let px = [h * l, -(fx - h * l * c) / w + l * h / (w * tl)];
+        let pz = [
+            v * l - wt * l / 2.0,
+            -l * l * c / 2.0 - (tu - tl) / (w * w) + (v - wt) * l / (w * tl),
+        ];
+        let pt = if at_lower {
+            [0.0, -(v - wt) * l / tl]
+        } else {
+            [0.0, 0.0]
+        };
+        (
+            [fx - x, fz - z, ft - tension],
+            nalgebra::Matrix3::new(
+                jx[0], jx[1], jx[2], jz[0], jz[1], jz[2], jt[0], jt[1], jt[2],
+            ),
+            [px, pz, pt],
+        )
+    };
+    for _ in 0..60 {
+        let (f, j, p) = eval(h, v, l);
+        let err = (f[0].abs() + f[1].abs()) / chord + f[2].abs() / tension;
+        let Some(inv) = j.try_inverse() else {
+            break;
+        };
+        if err <= 1e-13 {
+            // d(H, V, L)/d(x, z, T) = J^-1 (G = F - (x, z, T)); d/dp = -J^-1 dF/dp.
+            let r = inv.row(2);
+            let dc = -(r[0] * p[0][0] + r[1] * p[1][0] + r[2] * p[2][0]);
+            let dw = -(r[0] * p[0][1] + r[1] * p[1][1] + r[2] * p[2][1]);
+            return Ok(SagLength {
+                length: l,
+                d_x: r[0],
+                d_z: r[1],
+                d_tension: r[2],
+                d_compliance: dc,
+                d_weight: dw,
+            });
+        }
+        let step = inv * nalgebra::Vector3::new(f[0], f[1], f[2]);
+        // Damped: keep H and L positive.
+        let mut a = 1.0;
+        while a > 1e-6 && (h - a * step[0] <= 0.0 || l - a * step[2] <= 0.0) {
+            a *= 0.5;
+        }
+        h -= a * step[0];
+        v -= a * step[1];
+        l -= a * step[2];
+        if !(h.is_finite() && v.is_finite() && l.is_finite()) {
+            break;
+        }
+    }
+    Err(CatenaryError::NoConvergence { length: l, x, z })
+}
+
 /// Integrates the elastic cable's equilibrium equations from the lower end along the
 /// unstretched arc coordinate `s` with classical Runge-Kutta (`steps` steps), for end
 /// forces `(H, V)` at the upper end. Returns the position `(x, z)` of the upper end.
@@ -308,5 +450,43 @@ mod tests {
             }
         }
         assert!(last_sag < 1e-9);
+    }
+
+    #[test]
+    fn sag_length_inverts_the_spans_and_its_derivatives_match_differences() {
+        for &(l0, ea, w, h, v, lower) in &[
+            (2.0, 1e5, 0.03, 40.0, 30.0, true),
+            (1.5, 1e5, 0.5, 20.0, 25.0, false),
+            (3.0, 8.7e5, 2.0, 500.0, 300.0, true),
+        ] {
+            let cat = Catenary {
+                length: l0,
+                stiffness: ea,
+                weight: w,
+            };
+            let sp = cat.spans(h, v);
+            let wt = w * l0;
+            let t = if lower { h.hypot(v - wt) } else { h.hypot(v) };
+            let c = 1.0 / ea;
+            let s = sag_length(sp.x, sp.z, t, lower, c, w).unwrap();
+            assert!((s.length - l0).abs() < 1e-10, "{} vs {l0}", s.length);
+            let f = |x: f64, z: f64, t: f64, c: f64, w: f64| {
+                sag_length(x, z, t, lower, c, w).unwrap().length
+            };
+            let d = |g: &dyn Fn(f64) -> f64, x: f64, e: f64| (g(x + e) - g(x - e)) / (2.0 * e);
+            let checks = [
+                (s.d_x, d(&|q| f(q, sp.z, t, c, w), sp.x, 1e-6)),
+                (s.d_z, d(&|q| f(sp.x, q, t, c, w), sp.z, 1e-6)),
+                (s.d_tension, d(&|q| f(sp.x, sp.z, q, c, w), t, 1e-4)),
+                (s.d_compliance, d(&|q| f(sp.x, sp.z, t, q, w), c, c * 1e-3)),
+                (s.d_weight, d(&|q| f(sp.x, sp.z, t, c, q), w, w * 1e-4)),
+            ];
+            for (k, (a, n)) in checks.iter().enumerate() {
+                assert!(
+                    (a - n).abs() <= 1e-6 * (1.0 + n.abs()),
+                    "derivative {k}: {a} vs {n}"
+                );
+            }
+        }
     }
 }

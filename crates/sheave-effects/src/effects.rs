@@ -697,7 +697,8 @@ impl Effect for Creep {
 pub struct Latency {
     /// The delayed channel group.
     pub channel: ChannelGroup,
-    /// Delay (s).
+    /// Delay (s): the group reports at `t` what was true at `t - delay`. Negative
+    /// values (a group early against the others) are accepted by the estimator only.
     pub delay: f64,
 }
 
@@ -714,7 +715,15 @@ impl Effect for Latency {
         "bus and filter delays: a sensor's value is reported some time after it was true"
     }
     fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
-        nonneg(&[self.delay], "delay")?;
+        // Either sign: the estimator models a group that is early against the others
+        // (the simulator, which cannot read the future, refuses a negative delay).
+        finite(&[self.delay], "delay")?;
+        if self.delay.abs() > 10.0 {
+            return Err(format!(
+                "`delay` = {} s is not a plausible latency; give a delay within +-10 s",
+                self.delay
+            ));
+        }
         p.latency.push((self.channel, self.delay));
         Ok(())
     }

@@ -5,6 +5,7 @@ use crate::EvalError;
 use crate::channel::{Builtin, ResidualKind};
 use crate::channel_set::ChannelSet;
 use crate::dataset::{Dataset, DatasetError};
+use crate::effect_model::{EffectModel, NoTheta, Prepared, RowEffects};
 use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver};
 use nalgebra::Vector3;
 use rayon::prelude::*;
@@ -39,6 +40,8 @@ pub struct SampleProblem<'a> {
     /// Tolerances `T_i`.
     pub tol: &'a [f64],
     cache: &'a mut [Option<(CableState, Vector3<f64>)>],
+    /// The effect model and this sample's inputs to it, when effects are on.
+    effects: Option<(&'a EffectModel, &'a RowEffects)>,
 }
 
 impl PoseProblem for SampleProblem<'_> {
@@ -50,9 +53,10 @@ impl PoseProblem for SampleProblem<'_> {
     ) -> Result<(), EvalError> {
         let mut ctx = crate::channel::EvalContext::new(self.robot, x, self.cache);
         for (k, c) in self.compiled.iter().enumerate() {
-            let (h, row) = match c.builtin {
-                Some(b) => b.predict(&mut ctx)?,
-                None => self.set.specs[k].channel.predict(&mut ctx)?,
+            let (h, row) = match (c.builtin, self.effects) {
+                (Some(b), None) => b.predict(&mut ctx)?,
+                (Some(b), Some((m, fx))) => m.predict_builtin(b, &mut ctx, fx, &mut NoTheta)?,
+                (None, _) => self.set.specs[k].channel.predict(&mut ctx)?,
             };
             let mut r = h - self.z[k];
             if c.kind == ResidualKind::Angle {
@@ -76,6 +80,8 @@ pub struct Workspace {
     w: Vec<f64>,
     tol: Vec<f64>,
     cache: Vec<Option<(CableState, Vector3<f64>)>>,
+    /// This sample's inputs to the effect model (unused without effects).
+    pub effects: RowEffects,
 }
 
 /// Where the first sample of a segment starts.
@@ -196,6 +202,7 @@ pub struct Estimator<S: Solver = AnySolver> {
     set: ChannelSet,
     compiled: Vec<Compiled>,
     solver: S,
+    effects: Option<EffectModel>,
     /// Start of each segment.
     pub initial: InitialGuess,
 }
@@ -223,8 +230,23 @@ impl<S: Solver> Estimator<S> {
             set,
             compiled,
             solver,
+            effects: None,
             initial: InitialGuess::CommandOrHome,
         }
+    }
+
+    /// The same estimator with the effect model `model` added to its predictions
+    /// (`docs/effects.md`): built-in channels predict with the effects, a user's
+    /// channel sees the perturbed geometry through its [`crate::EvalContext`].
+    /// `model` must be built for the estimator's robot.
+    pub fn with_effects(mut self, model: EffectModel) -> Self {
+        self.effects = Some(model);
+        self
+    }
+
+    /// The effect model, when effects are on.
+    pub fn effects(&self) -> Option<&EffectModel> {
+        self.effects.as_ref()
     }
 
     /// The robot.
@@ -250,6 +272,7 @@ impl<S: Solver> Estimator<S> {
             w: vec![0.0; m],
             tol: vec![0.0; m],
             cache: vec![None; self.robot.cable_count()],
+            effects: RowEffects::new(self.robot.cable_count()),
         }
     }
 
@@ -267,14 +290,19 @@ impl<S: Solver> Estimator<S> {
     /// [`Workspace::set`]). Allocation-free.
     #[inline]
     pub fn solve_in(&self, ws: &mut Workspace, x0: &PoseVector) -> SolveReport {
+        let (robot, effects) = match &self.effects {
+            Some(m) => (m.robot(), Some((m, &ws.effects))),
+            None => (&self.robot, None),
+        };
         let mut p = SampleProblem {
-            robot: &self.robot,
+            robot,
             set: &self.set,
             compiled: &self.compiled,
             z: &ws.z,
             w: &ws.w,
             tol: &ws.tol,
             cache: &mut ws.cache,
+            effects,
         };
         self.solver.solve(&mut p, x0)
     }
@@ -309,9 +337,17 @@ impl<S: Solver> Estimator<S> {
         row: usize,
         cols: &[Columns],
         ws: &mut Workspace,
+        prepared: Option<&Prepared>,
     ) -> Result<(), DatasetError> {
+        let value = |col: usize| match prepared {
+            Some(p) => p.value(data, row, col),
+            None => data.value(row, col),
+        };
+        if let Some(p) = prepared {
+            p.fill(row, &mut ws.effects);
+        }
         for (k, (c, s)) in cols.iter().zip(&self.set.specs).enumerate() {
-            let z = data.value(row, c.measurement);
+            let z = value(c.measurement);
             if z.is_nan() {
                 return Err(data.error_at(
                     row,
@@ -325,7 +361,7 @@ impl<S: Solver> Estimator<S> {
             }
             let aux = match c.aux {
                 Some(a) => {
-                    let v = data.value(row, a);
+                    let v = value(a);
                     if v.is_nan() {
                         return Err(data.error_at(
                             row,
@@ -381,6 +417,8 @@ impl<S: Solver> Estimator<S> {
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<SampleEstimate>, DatasetError> {
         let cols = self.columns(data)?;
+        let prepared = self.effects.as_ref().map(|m| m.prepare(data)).transpose()?;
+        let prepared = prepared.as_ref();
         let gt = data.pose_columns("gt_");
         let segments = data.segments();
         let parts: Vec<Result<Vec<SampleEstimate>, DatasetError>> = segments
@@ -390,7 +428,7 @@ impl<S: Solver> Estimator<S> {
                 let mut out = Vec::with_capacity(seg.len());
                 let mut x = self.initial_pose(data, seg.start);
                 for row in seg.clone() {
-                    self.load_row(data, row, &cols, &mut ws)?;
+                    self.load_row(data, row, &cols, &mut ws, prepared)?;
                     let t0 = Instant::now();
                     let report = self.solve_in(&mut ws, &x);
                     let time_ns = t0.elapsed().as_nanos() as u64;
@@ -401,7 +439,10 @@ impl<S: Solver> Estimator<S> {
                     }
                     let (pe, oe) = match gt {
                         Some(g) => {
-                            let gv = PoseVector::from_fn(|k, _| data.value(row, g[k]));
+                            let gv = PoseVector::from_fn(|k, _| match prepared {
+                                Some(p) => p.value(data, row, g[k]),
+                                None => data.value(row, g[k]),
+                            });
                             if gv.iter().all(|v| v.is_finite()) {
                                 let (a, b) =
                                     (Pose::from_vector(&report.pose), Pose::from_vector(&gv));

@@ -19,6 +19,7 @@
 pub mod channel;
 pub mod channel_set;
 pub mod dataset;
+pub mod effect_model;
 pub mod error_model;
 pub mod estimator;
 pub mod solver;
@@ -26,6 +27,7 @@ pub mod solver;
 pub use channel::{Channel, EvalContext, EvalError, ResidualKind};
 pub use channel_set::{ChannelSet, ChannelSpec};
 pub use dataset::{Dataset, DatasetError};
+pub use effect_model::EffectModel;
 pub use error_model::{ErrorModel, ErrorModelError};
 pub use estimator::{Estimator, InitialGuess, SampleEstimate, Summary, Workspace};
 pub use solver::{

@@ -173,6 +173,15 @@ impl Simulator {
                 "add an `elasticity` effect (the robot file's EA values are plausible)",
             ));
         }
+        if let Some((g, d)) = pert.latency.iter().find(|l| l.1 < 0.0) {
+            return Err(SimError::new(
+                format!("scenario `{}`", scenario.name),
+                format!(
+                    "latency of the {g:?} group is negative ({d} s): a simulated sensor cannot report the future"
+                ),
+                "give the other groups a positive delay instead (only relative timing matters)",
+            ));
+        }
         let target = scenario.homing.tension_target;
         let mut nominal = Machine::rigid(robot);
         nominal.tension_target = target;

@@ -1,0 +1,278 @@
+//! Per-sample inputs of the effect model from a dataset: latency-shifted signals,
+//! true tensions, creep states (`docs/effects.md`, "Timing", "Creep", "Slack and
+//! missing tensions").
+
+use super::EffectModel;
+use super::params::{Block, LATENCY_GROUPS};
+use super::predict::{CableRow, RowEffects};
+use crate::dataset::{Dataset, DatasetError};
+use sheave_effects::ChannelGroup;
+use sheave_model::wrap_angle;
+
+/// A column resampled at `t + delay` within each segment.
+#[derive(Clone, Debug, PartialEq)]
+struct Shifted {
+    column: usize,
+    values: Vec<f64>,
+    /// `d value / d delay` (the signal's slope).
+    slopes: Vec<f64>,
+    group: usize,
+}
+
+/// The effect model's per-sample inputs for one dataset.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Prepared {
+    n: usize,
+    rows: Vec<CableRow>,
+    times: Vec<f64>,
+    shifted: Vec<Shifted>,
+    /// Samples at which some cable's tension was missing, non-finite or not positive
+    /// while a tension-driven effect is on.
+    pub unusable_tension_samples: usize,
+}
+
+fn is_angle(name: &str) -> bool {
+    name.starts_with("sigma_")
+        || matches!(
+            name,
+            "roll" | "pitch" | "yaw" | "gt_roll" | "gt_pitch" | "gt_yaw"
+        )
+}
+
+fn group_columns(data: &Dataset, g: ChannelGroup) -> Vec<usize> {
+    data.columns()
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| match g {
+            ChannelGroup::Length => c.starts_with("l_"),
+            ChannelGroup::Swivel => c.starts_with("sigma_"),
+            ChannelGroup::Tension => c.starts_with("tau_"),
+            ChannelGroup::Laser => c.starts_with("laser_"),
+            ChannelGroup::Ahrs => matches!(c.as_str(), "roll" | "pitch" | "yaw"),
+            ChannelGroup::Truth => c.starts_with("gt_"),
+        })
+        .map(|(k, _)| k)
+        .collect()
+}
+
+/// Resamples column `col` at `t + delay` (the value the sensor reports `delay` later,
+/// i.e. what was true at `t`), linearly between the segment's finite samples, holding
+/// the end values outside them (slope 0 there). Angles interpolate along the short arc.
+fn shift_column(data: &Dataset, col: usize, delay: f64, angle: bool) -> (Vec<f64>, Vec<f64>) {
+    let t_col = data.column("t");
+    let n = data.len();
+    let mut values = vec![f64::NAN; n];
+    let mut slopes = vec![0.0; n];
+    for seg in data.segments() {
+        let pts: Vec<(f64, f64)> = seg
+            .clone()
+            .filter_map(|r| {
+                let v = data.value(r, col);
+                let t = t_col.map_or(r as f64, |c| data.value(r, c));
+                (v.is_finite() && t.is_finite()).then_some((t, v))
+            })
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        let mut j = 0;
+        for r in seg {
+            let t = t_col.map_or(r as f64, |c| data.value(r, c)) + delay;
+            while j + 1 < pts.len() && pts[j + 1].0 <= t {
+                j += 1;
+            }
+            let (v, s) = if t <= pts[0].0 || pts.len() == 1 {
+                (pts[0].1, 0.0)
+            } else if j + 1 >= pts.len() {
+                (pts[pts.len() - 1].1, 0.0)
+            } else {
+                let (t0, v0) = pts[j];
+                let (t1, v1) = pts[j + 1];
+                let dv = if angle { wrap_angle(v1 - v0) } else { v1 - v0 };
+                let dt = t1 - t0;
+                if dt > 0.0 {
+                    let s = dv / dt;
+                    (v0 + s * (t - t0), s)
+                } else {
+                    (v1, 0.0)
+                }
+            };
+            values[r] = if angle { wrap_angle(v) } else { v };
+            slopes[r] = s;
+        }
+    }
+    (values, slopes)
+}
+
+impl EffectModel {
+    /// The per-sample inputs for `data`. A tension column that a tension-driven effect
+    /// needs must exist (a missing one is an error naming it); a missing, non-finite
+    /// or non-positive cell makes that sample's corrections for that cable follow the
+    /// slack rule of `docs/effects.md` and is counted.
+    pub fn prepare(&self, data: &Dataset) -> Result<Prepared, DatasetError> {
+        let n = self.robot.cable_count();
+        let p = &self.params;
+        let mut shifted = Vec::new();
+        for (g, group) in LATENCY_GROUPS.iter().enumerate() {
+            let d = p.latency[g];
+            if d == 0.0 {
+                continue;
+            }
+            for col in group_columns(data, *group) {
+                let (values, slopes) = shift_column(data, col, d, is_angle(&data.columns()[col]));
+                shifted.push(Shifted {
+                    column: col,
+                    values,
+                    slopes,
+                    group: g,
+                });
+            }
+        }
+        let uses = self.uses_tensions();
+        let mut tau_cols = vec![None; n];
+        if uses {
+            for (k, c) in self.robot.cables.iter().enumerate() {
+                let name = format!("tau_{}", c.index);
+                tau_cols[k] = Some(data.column(&name).ok_or_else(|| {
+                    data.missing_column(
+                        &name,
+                        "the effect model (elasticity, sag or creep is driven by the logged tensions)",
+                    )
+                })?);
+            }
+        }
+        let t_col = data.column("t");
+        let times: Vec<f64> = (0..data.len())
+            .map(|r| t_col.map_or(0.0, |c| data.value(r, c)))
+            .collect();
+        let mut rows = vec![CableRow::default(); data.len() * n];
+        let mut unusable = 0;
+        // Creep state per cable: raw strain and its derivatives, reference at homing.
+        let steady = self.fixed.creep_steady;
+        let tau_h: Vec<f64> = self.homing.tensions.iter().map(|t| t.max(0.0)).collect();
+        let start = |k: usize| -> (f64, [f64; 5]) {
+            if steady {
+                (
+                    p.creep_compliance[k] * tau_h[k],
+                    [tau_h[k], 0.0, 0.0, 0.0, 0.0],
+                )
+            } else {
+                (0.0, [0.0; 5])
+            }
+        };
+        let mut state: Vec<(f64, [f64; 5])> = (0..n).map(start).collect();
+        let reference: Vec<(f64, [f64; 5])> = (0..n).map(start).collect();
+        let mut t_prev = 0.0;
+        for r in 0..data.len() {
+            let t = times[r];
+            let mut dt = t - t_prev;
+            if r > 0 && dt < 0.0 {
+                // A new run in the same file: the machine was homed again.
+                state = (0..n).map(start).collect();
+                dt = t.max(0.0);
+            }
+            let dt = dt.max(0.0);
+            t_prev = t;
+            let mut any_bad = false;
+            for k in 0..n {
+                let cr = &mut rows[r * n + k];
+                if let Some(col) = tau_cols[k] {
+                    let sh = shifted.iter().find(|s| s.column == col);
+                    let (m, slope) = match sh {
+                        Some(s) => (s.values[r], s.slopes[r]),
+                        None => (data.value(r, col), 0.0),
+                    };
+                    let g1 = 1.0 + p.load_cell_gain[k];
+                    let tau = (m - p.load_cell_offset[k]) / g1;
+                    if m.is_finite() && tau > 0.0 {
+                        cr.tension = tau;
+                        cr.usable = true;
+                        cr.d_tension = [-1.0 / g1, -tau / g1, slope / g1];
+                    } else {
+                        any_bad = true;
+                    }
+                }
+                // Kelvin-Voigt: over (t_prev, t] the tension of this sample is held
+                // (zero-order hold of the newer sample; assumed).
+                let jk = p.creep_compliance[k];
+                if jk != 0.0 {
+                    let tk = p.creep_time[k];
+                    let a = (-dt / tk).exp();
+                    let (c, d) = state[k];
+                    let tau = cr.tension;
+                    let target = jk * tau;
+                    let mut nd = [0.0; 5];
+                    nd[0] = tau * (1.0 - a) + a * d[0];
+                    nd[1] = a * d[1] + (c - target) * a * dt / (tk * tk);
+                    for j in 0..3 {
+                        nd[2 + j] = jk * (1.0 - a) * cr.d_tension[j] + a * d[2 + j];
+                    }
+                    let nc = target + (c - target) * a;
+                    state[k] = (nc, nd);
+                    cr.creep = nc - reference[k].0;
+                    let mut dc = [0.0; 5];
+                    for j in 0..5 {
+                        dc[j] = nd[j] - reference[k].1[j];
+                    }
+                    cr.d_creep = dc;
+                }
+            }
+            if uses && any_bad {
+                unusable += 1;
+            }
+        }
+        Ok(Prepared {
+            n,
+            rows,
+            times,
+            shifted,
+            unusable_tension_samples: unusable,
+        })
+    }
+}
+
+impl Prepared {
+    /// Fills `out` with sample `row`'s inputs (allocation-free).
+    #[inline]
+    pub fn fill(&self, row: usize, out: &mut RowEffects) {
+        out.t = self.times[row];
+        out.cables
+            .copy_from_slice(&self.rows[row * self.n..(row + 1) * self.n]);
+    }
+
+    /// The sample's inputs as a new value.
+    pub fn row(&self, row: usize) -> RowEffects {
+        let mut r = RowEffects::new(self.n);
+        self.fill(row, &mut r);
+        r
+    }
+
+    /// Value of dataset column `col` at `row` as the effect model sees it: resampled
+    /// when its group has a latency, else the logged cell.
+    #[inline]
+    pub fn value(&self, data: &Dataset, row: usize, col: usize) -> f64 {
+        match self.shifted.iter().find(|s| s.column == col) {
+            Some(s) => s.values[row],
+            None => data.value(row, col),
+        }
+    }
+
+    /// As [`Prepared::value`], with `d value / d delay` and the latency block entry
+    /// (index into [`LATENCY_GROUPS`]) it belongs to, when the column is shifted.
+    pub fn value_and_slope(
+        &self,
+        data: &Dataset,
+        row: usize,
+        col: usize,
+    ) -> (f64, Option<(usize, f64)>) {
+        match self.shifted.iter().find(|s| s.column == col) {
+            Some(s) => (s.values[row], Some((s.group, s.slopes[row]))),
+            None => (data.value(row, col), None),
+        }
+    }
+
+    /// The latency block of the layout (for callers forming residual derivatives).
+    pub fn latency_block() -> Block {
+        Block::Latency
+    }
+}
