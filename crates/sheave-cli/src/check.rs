@@ -1,6 +1,9 @@
-//! `sheave check ROBOT [--json] [--pose ...]`.
+//! `sheave check ROBOT [--json] [--pose ...] [--effects E [--time T]]`.
 
 use serde_json::json;
+use sheave_estimate::EffectModel;
+use sheave_estimate::channel::Builtin;
+use sheave_estimate::effect_model::{RowEffects, static_tensions};
 use sheave_model::{FrameAnchor, Pose, Robot};
 
 /// Arguments of `sheave check`.
@@ -15,6 +18,65 @@ pub struct CheckArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Effects file (TOML, docs/effects.md): show what its effects change in every
+    /// sensor reading at the pose (tensions: the nominal static tensions there).
+    #[arg(long)]
+    pub effects: Option<String>,
+    /// Time since homing (s) for time-driven effects (yaw drift) with `--effects`.
+    #[arg(long, default_value_t = 0.0)]
+    pub time: f64,
+}
+
+/// One reading with and without the effects.
+struct Change {
+    signal: String,
+    nominal: f64,
+    effect: f64,
+}
+
+/// What the effects of `path` change in every built-in reading at `pose`.
+fn effect_changes(robot: &Robot, path: &str, pose: &Pose, time: f64) -> Result<(Vec<Change>, Vec<String>), String> {
+    let model = EffectModel::load(robot, path).map_err(|e| e.to_string())?;
+    let nominal = EffectModel::nominal(robot).map_err(|e| e.to_string())?;
+    let x = pose.to_vector();
+    let taus = static_tensions(robot, &x, None).map_err(|e| format!("{path}: at the pose: {e}"))?;
+    let mut row = RowEffects::new(robot.cable_count());
+    row.t = time;
+    for (c, t) in row.cables.iter_mut().zip(&taus) {
+        c.tension = *t;
+        c.usable = *t > 0.0;
+    }
+    let mut list = Vec::new();
+    for c in &robot.cables {
+        if c.sensors.encoder.is_some() {
+            list.push((format!("l_{}", c.index), Builtin::CableLength(c.index)));
+        }
+        if c.sensors.swivel_encoder.is_some() {
+            list.push((format!("sigma_{}", c.index), Builtin::SwivelAngle(c.index)));
+        }
+        if let Some(l) = &c.sensors.laser {
+            list.push((format!("laser_{}", c.index), Builtin::Laser(c.index, l.offset)));
+        }
+    }
+    if robot.ahrs.is_some() {
+        for (k, n) in ["roll", "pitch", "yaw"].iter().enumerate() {
+            list.push((n.to_string(), Builtin::Ahrs(k)));
+        }
+    }
+    let mut out = Vec::new();
+    for (name, b) in list {
+        let at = |m: &EffectModel| {
+            m.predict(b, &x, &row, None)
+                .map(|v| v.0)
+                .map_err(|e| format!("{path}: `{name}` at the pose: {e}; choose a pose inside the workspace"))
+        };
+        out.push(Change {
+            signal: name.clone(),
+            nominal: at(&nominal)?,
+            effect: at(&model)?,
+        });
+    }
+    Ok((out, model.notes().to_vec()))
 }
 
 /// Parses `x,y,z,roll,pitch,yaw`.
@@ -73,7 +135,19 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
                 })
             })
             .collect();
+        let effects = match &a.effects {
+            Some(path) => {
+                let (ch, notes) = effect_changes(&robot, path, &pose, a.time)?;
+                json!({
+                    "file": path,
+                    "readings": ch.iter().map(|c| json!({"signal": c.signal, "nominal": c.nominal, "with_effects": c.effect, "change": c.effect - c.nominal})).collect::<Vec<_>>(),
+                    "notes": notes,
+                })
+            }
+            None => serde_json::Value::Null,
+        };
         let out = json!({
+            "effects": effects,
             "file": a.robot,
             "name": robot.name,
             "class": robot.class().to_string(),
@@ -124,6 +198,20 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             "{:>5}  {:>14}  {:>10.5}  {:>11}  {:>10.5}",
             c.index, kind, s.length, sw, s.wrap_angle
         );
+    }
+    if let Some(path) = &a.effects {
+        let (ch, notes) = effect_changes(&robot, path, &pose, a.time)?;
+        println!("effects of {path} at this pose (nominal static tensions, t = {} s):", a.time);
+        println!("{:>9}  {:>14}  {:>14}  {:>12}", "reading", "nominal", "with effects", "change");
+        for c in &ch {
+            println!(
+                "{:>9}  {:>14.7}  {:>14.7}  {:>12.3e}",
+                c.signal, c.nominal, c.effect, c.effect - c.nominal
+            );
+        }
+        for n in notes {
+            println!("note: {n}");
+        }
     }
     Ok(())
 }

@@ -1,9 +1,9 @@
-//! `sheave estimate --robot R --errors M --data D [--solver gn|lm] [-o poses.csv] [--json]`.
+//! `sheave estimate --robot R --errors M --data D [--effects E] [--solver gn|lm] [-o poses.csv] [--json]`.
 
 use crate::progress;
 use sheave_estimate::{
-    AnySolver, ChannelSet, Dataset, Estimator, GaussNewton, LevenbergMarquardt, SampleEstimate,
-    Summary,
+    AnySolver, ChannelSet, Dataset, EffectModel, Estimator, GaussNewton, LevenbergMarquardt,
+    SampleEstimate, Summary,
 };
 use sheave_model::Robot;
 use std::io::Write;
@@ -26,9 +26,13 @@ pub struct EstimateArgs {
     /// Error-model file (TOML): the channels to fuse and their error models.
     #[arg(long)]
     pub errors: String,
-    /// Dataset (CSV, conventions.md format).
+    /// Dataset (CSV, docs/datasets.md format).
     #[arg(long)]
     pub data: String,
+    /// Effects file (TOML, docs/effects.md): a scenario, a truth file of `simulate
+    /// --truth` or a diagnosis result; its effects are added to the predictions.
+    #[arg(long)]
+    pub effects: Option<String>,
     /// Solver.
     #[arg(long, value_enum, default_value_t = SolverChoice::Gn)]
     pub solver: SolverChoice,
@@ -38,6 +42,11 @@ pub struct EstimateArgs {
     /// Print JSON instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Solve each sample to the step and gradient criteria only: switch off the
+    /// paper's residual-tolerance stop (every `|r_i| <= e_i`), which ends a solve as
+    /// soon as the residuals are within their expected errors (for accuracy studies).
+    #[arg(long)]
+    pub no_residual_stop: bool,
 }
 
 /// Builds the solver the flag names.
@@ -45,6 +54,20 @@ pub fn solver(choice: SolverChoice) -> AnySolver {
     match choice {
         SolverChoice::Gn => AnySolver::GaussNewton(GaussNewton::default()),
         SolverChoice::Lm => AnySolver::LevenbergMarquardt(LevenbergMarquardt::default()),
+    }
+}
+
+/// The solver the flags name, with the residual-tolerance stop on or off.
+fn solver_with(choice: SolverChoice, residual_stop: bool) -> AnySolver {
+    match solver(choice) {
+        AnySolver::GaussNewton(mut g) => {
+            g.termination.residual_tolerance = residual_stop;
+            AnySolver::GaussNewton(g)
+        }
+        AnySolver::LevenbergMarquardt(mut l) => {
+            l.termination.residual_tolerance = residual_stop;
+            AnySolver::LevenbergMarquardt(l)
+        }
     }
 }
 
@@ -59,7 +82,25 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
             a.data
         ));
     }
-    let est = Estimator::with_solver(robot, set, solver(a.solver));
+    let mut est = Estimator::with_solver(
+        robot.clone(),
+        set,
+        solver_with(a.solver, !a.no_residual_stop),
+    );
+    let mut slack = None;
+    if let Some(path) = &a.effects {
+        let model = EffectModel::load(&robot, path).map_err(|e| e.to_string())?;
+        if !a.json {
+            for n in model.notes() {
+                println!("note: {n}");
+            }
+        }
+        if model.uses_tensions() {
+            let p = model.prepare(&data).map_err(|e| e.to_string())?;
+            slack = Some(p.unusable_tension_samples);
+        }
+        est = est.with_effects(model);
+    }
     let pb = progress::bar(data.len() as u64, "estimating");
     let results = est
         .estimate_with_progress(&data, &|k| pb.inc(k))
@@ -90,9 +131,16 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
     }
     let s = Summary::of(&results);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&s).expect("json"));
+        let mut v = serde_json::to_value(&s).expect("json");
+        if let Some(n) = slack {
+            v["slack_tension_samples"] = n.into();
+        }
+        println!("{}", serde_json::to_string_pretty(&v).expect("json"));
     } else {
         print_summary(&s);
+        if let Some(n) = slack {
+            println!("samples with a missing, slack or negative tension (no stretch, sag or creep correction there): {n}");
+        }
     }
     Ok(())
 }
