@@ -80,6 +80,9 @@ pub struct BenchArgs {
     /// Seed of the sample generator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Time effect-aware solves instead: no effects, each supported effect alone, all.
+    #[arg(long)]
+    pub effects: bool,
 }
 
 /// Consecutive solves of one sample per timed batch (amortises the clock reads).
@@ -658,6 +661,9 @@ fn peer_config(tol: f64) -> PeerLm<f64> {
 
 /// Runs the benchmark.
 pub fn run(args: &BenchArgs) -> Result<(), String> {
+    if args.effects {
+        return crate::bench_effects::run(args);
+    }
     if args.samples == 0 || args.rounds == 0 {
         return Err("bench: --samples and --rounds must be at least 1".into());
     }

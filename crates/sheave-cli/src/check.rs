@@ -35,7 +35,12 @@ struct Change {
 }
 
 /// What the effects of `path` change in every built-in reading at `pose`.
-fn effect_changes(robot: &Robot, path: &str, pose: &Pose, time: f64) -> Result<(Vec<Change>, Vec<String>), String> {
+fn effect_changes(
+    robot: &Robot,
+    path: &str,
+    pose: &Pose,
+    time: f64,
+) -> Result<(Vec<Change>, Vec<String>), String> {
     let model = EffectModel::load(robot, path).map_err(|e| e.to_string())?;
     let nominal = EffectModel::nominal(robot).map_err(|e| e.to_string())?;
     let x = pose.to_vector();
@@ -55,7 +60,10 @@ fn effect_changes(robot: &Robot, path: &str, pose: &Pose, time: f64) -> Result<(
             list.push((format!("sigma_{}", c.index), Builtin::SwivelAngle(c.index)));
         }
         if let Some(l) = &c.sensors.laser {
-            list.push((format!("laser_{}", c.index), Builtin::Laser(c.index, l.offset)));
+            list.push((
+                format!("laser_{}", c.index),
+                Builtin::Laser(c.index, l.offset),
+            ));
         }
     }
     if robot.ahrs.is_some() {
@@ -66,9 +74,9 @@ fn effect_changes(robot: &Robot, path: &str, pose: &Pose, time: f64) -> Result<(
     let mut out = Vec::new();
     for (name, b) in list {
         let at = |m: &EffectModel| {
-            m.predict(b, &x, &row, None)
-                .map(|v| v.0)
-                .map_err(|e| format!("{path}: `{name}` at the pose: {e}; choose a pose inside the workspace"))
+            m.predict(b, &x, &row, None).map(|v| v.0).map_err(|e| {
+                format!("{path}: `{name}` at the pose: {e}; choose a pose inside the workspace")
+            })
         };
         out.push(Change {
             signal: name.clone(),
@@ -201,12 +209,21 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
     }
     if let Some(path) = &a.effects {
         let (ch, notes) = effect_changes(&robot, path, &pose, a.time)?;
-        println!("effects of {path} at this pose (nominal static tensions, t = {} s):", a.time);
-        println!("{:>9}  {:>14}  {:>14}  {:>12}", "reading", "nominal", "with effects", "change");
+        println!(
+            "effects of {path} at this pose (nominal static tensions, t = {} s):",
+            a.time
+        );
+        println!(
+            "{:>9}  {:>14}  {:>14}  {:>12}",
+            "reading", "nominal", "with effects", "change"
+        );
         for c in &ch {
             println!(
                 "{:>9}  {:>14.7}  {:>14.7}  {:>12.3e}",
-                c.signal, c.nominal, c.effect, c.effect - c.nominal
+                c.signal,
+                c.nominal,
+                c.effect,
+                c.effect - c.nominal
             );
         }
         for n in notes {

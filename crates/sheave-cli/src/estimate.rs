@@ -139,7 +139,9 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
     } else {
         print_summary(&s);
         if let Some(n) = slack {
-            println!("samples with a missing, slack or negative tension (no stretch, sag or creep correction there): {n}");
+            println!(
+                "samples with a missing, slack or negative tension (no stretch, sag or creep correction there): {n}"
+            );
         }
     }
     Ok(())

@@ -2,6 +2,7 @@
 //! command line. Every error is one line on stderr and exit code 2.
 
 mod bench;
+mod bench_effects;
 mod check;
 mod estimate;
 mod fit_errors;
