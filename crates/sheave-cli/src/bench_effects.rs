@@ -153,7 +153,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     for cfg in configs(&robot)? {
         let fresh = ChannelSet::load(models.join("irma4u-constant.toml"), &robot)
             .map_err(|e| e.to_string())?;
-        let mut est = Estimator::with_solver(robot.clone(), fresh, solver.clone());
+        let mut est = Estimator::with_solver(robot.clone(), fresh, solver);
         let builtins: Vec<_> = set
             .specs
             .iter()
