@@ -4,6 +4,7 @@
 mod bench;
 mod bench_effects;
 mod check;
+mod diagnose;
 mod estimate;
 mod fit_errors;
 mod progress;
@@ -28,6 +29,9 @@ enum Command {
     Check(check::CheckArgs),
     /// Estimate platform poses from a logged dataset.
     Estimate(estimate::EstimateArgs),
+    /// Diagnose a log against the nominal model: where the gap lies, which effect
+    /// explains it, how far it shrinks once added.
+    Diagnose(diagnose::DiagnoseArgs),
     /// Identify tension-dependent error models (constant, linear, inverse, polynomial)
     /// from a dataset with ground truth.
     FitErrors(fit_errors::FitErrorsArgs),
@@ -54,12 +58,30 @@ fn default_sigpipe() {
 #[cfg(not(unix))]
 fn default_sigpipe() {}
 
+/// Writes `text` to `path` through a temporary file in the same directory and a
+/// rename, so a failed write leaves no truncated file.
+pub fn write_atomic(path: &str, text: &str) -> Result<(), String> {
+    let p = std::path::Path::new(path);
+    let tmp = p.with_extension(format!(
+        "{}.tmp{}",
+        p.extension().and_then(|e| e.to_str()).unwrap_or(""),
+        std::process::id()
+    ));
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, p))
+        .map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            format!("{path}: cannot write the file: {e}; fix: check the directory exists and is writable")
+        })
+}
+
 fn main() -> ExitCode {
     default_sigpipe();
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Check(a) => check::run(a),
         Command::Estimate(a) => estimate::run(a),
+        Command::Diagnose(a) => diagnose::run(a),
         Command::FitErrors(a) => fit_errors::run(a),
         Command::Reproduce(a) => reproduce::run(a),
         Command::Simulate(a) => simulate::run(a),

@@ -11,8 +11,13 @@
 #![deny(missing_docs)]
 #![allow(clippy::needless_range_loop)]
 
+pub mod candidates;
+pub mod diagnose;
+pub mod gapmap;
 pub mod replay;
 pub mod report;
+pub mod residuals;
 pub mod result;
 
+pub use diagnose::{Options, Outcome, diagnose};
 pub use result::{Diagnosis, Verdict};

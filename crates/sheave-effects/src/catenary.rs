@@ -312,13 +312,18 @@ pub fn sag_length(
             [px, pz, pt],
         )
     };
+    // The residual's rounding floor: the closed form cancels about `T / W` digits'
+    // worth (asinh and root differences), so stop at `1e-13` or, once the step has
+    // stagnated near the floor, there.
+    let floor = 4.0 * f64::EPSILON * (1.0 + tension / (w * chord));
+    let mut last_step = f64::INFINITY;
     for _ in 0..60 {
         let (f, j, p) = eval(h, v, l);
         let err = (f[0].abs() + f[1].abs()) / chord + f[2].abs() / tension;
         let Some(inv) = j.try_inverse() else {
             break;
         };
-        if err <= 1e-13 {
+        if err <= 1e-13 || err <= floor || (last_step <= 1e-14 && err <= 1e-8) {
             // d(H, V, L)/d(x, z, T) = J^-1 (G = F - (x, z, T)); d/dp = -J^-1 dF/dp.
             let r = inv.row(2);
             let dc = -(r[0] * p[0][0] + r[1] * p[1][0] + r[2] * p[2][0]);
@@ -333,6 +338,7 @@ pub fn sag_length(
             });
         }
         let step = inv * nalgebra::Vector3::new(f[0], f[1], f[2]);
+        last_step = (step[0].abs() + step[1].abs()) / (h.abs() + v.abs()) + step[2].abs() / l;
         // Damped: keep H and L positive.
         let mut a = 1.0;
         while a > 1e-6 && (h - a * step[0] <= 0.0 || l - a * step[2] <= 0.0) {
@@ -488,5 +494,33 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn sag_length_converges_where_rounding_limits_the_residual() {
+        // An ordinary IRMA4U span whose residual cannot reach 1e-13 (T / W ~ 1e3).
+        let s = sag_length(
+            1.5622752366506871,
+            0.9512312618515453,
+            156.886,
+            false,
+            3.985e-6,
+            0.0796,
+        );
+        assert!(s.is_ok(), "{s:?}");
+        let mut fails = 0;
+        for k in 0..2000 {
+            let f = k as f64 / 2000.0;
+            let (x, z, t, w) = (
+                0.5 + 2.0 * f,
+                0.3 + f,
+                50.0 + 3000.0 * f * f,
+                0.01 + 0.3 * (1.0 - f),
+            );
+            if sag_length(x, z, t, k % 2 == 0, 1e-5, w).is_err() {
+                fails += 1;
+            }
+        }
+        assert_eq!(fails, 0);
     }
 }

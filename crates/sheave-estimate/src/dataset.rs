@@ -260,6 +260,25 @@ impl Dataset {
         }
     }
 
+    /// A dataset of the rows `rows` (in the order given), with their file lines kept
+    /// for error messages; `source` names it.
+    pub fn select(&self, rows: &[usize], source: &str) -> Dataset {
+        let n = self.columns.len();
+        let mut data = Vec::with_capacity(rows.len() * n);
+        let mut lines = Vec::with_capacity(rows.len());
+        for &r in rows {
+            data.extend_from_slice(self.row(r));
+            lines.push(self.lines[r]);
+        }
+        Dataset {
+            source: source.to_string(),
+            columns: self.columns.clone(),
+            index: self.index.clone(),
+            data,
+            lines,
+        }
+    }
+
     /// The six columns `<prefix>x ... <prefix>yaw` (e.g. `gt_`), if all present.
     pub fn pose_columns(&self, prefix: &str) -> Option<[usize; 6]> {
         let names = ["x", "y", "z", "roll", "pitch", "yaw"];

@@ -128,19 +128,26 @@ impl EffectModel {
                 });
             }
         }
+        // Tensions are read whenever logged (their parameter derivatives are needed at
+        // zero too, where a fit starts); a missing column is an error only when an
+        // effect that is on needs it.
         let uses = self.uses_tensions();
         let mut tau_cols = vec![None; n];
-        if uses {
-            for (k, c) in self.robot.cables.iter().enumerate() {
-                let name = format!("tau_{}", c.index);
-                tau_cols[k] = Some(data.column(&name).ok_or_else(|| {
-                    data.missing_column(
-                        &name,
-                        "the effect model (elasticity, sag or creep is driven by the logged tensions)",
-                    )
-                })?);
+        for (k, c) in self.robot.cables.iter().enumerate() {
+            let name = format!("tau_{}", c.index);
+            tau_cols[k] = data.column(&name);
+            if uses && tau_cols[k].is_none() {
+                return Err(data.missing_column(
+                    &name,
+                    "the effect model (elasticity, sag or creep is driven by the logged tensions)",
+                ));
             }
         }
+        // The tension columns' slopes, for the tension-latency derivative at any delay.
+        let tau_slopes: Vec<Option<Vec<f64>>> = tau_cols
+            .iter()
+            .map(|c| c.map(|col| shift_column(data, col, 0.0, false).1))
+            .collect();
         let t_col = data.column("t");
         let times: Vec<f64> = (0..data.len())
             .map(|r| t_col.map_or(0.0, |c| data.value(r, c)))
@@ -180,7 +187,10 @@ impl EffectModel {
                     let sh = shifted.iter().find(|s| s.column == col);
                     let (m, slope) = match sh {
                         Some(s) => (s.values[r], s.slopes[r]),
-                        None => (data.value(r, col), 0.0),
+                        None => (
+                            data.value(r, col),
+                            tau_slopes[k].as_ref().map_or(0.0, |v| v[r]),
+                        ),
                     };
                     let g1 = 1.0 + p.load_cell_gain[k];
                     let tau = (m - p.load_cell_offset[k]) / g1;
@@ -194,8 +204,10 @@ impl EffectModel {
                 }
                 // Kelvin-Voigt: over (t_prev, t] the tension of this sample is held
                 // (zero-order hold of the newer sample; assumed).
+                // Run for every cable with a tension: the creep strain is linear in J,
+                // so its J-derivative (the filtered tension history) is needed at J = 0.
                 let jk = p.creep_compliance[k];
-                if jk != 0.0 {
+                if tau_cols[k].is_some() {
                     let tk = p.creep_time[k];
                     let a = (-dt / tk).exp();
                     let (c, d) = state[k];
