@@ -409,9 +409,9 @@ fn latency(channel: ChannelGroup, delay: f64) -> Effects {
 fn irma4u_cases() -> Vec<Case> {
     const CH: &str = "models/irma4u-constant.toml";
     vec![
-        // models/scenarios/irma4u-elasticity.toml.
-        // EA 5e4 N, the lower end of robots/irma4u.toml's stated range (the file's
-        // 1e5 N stretches too little over this window to test).
+        // The toe region of models/scenarios/irma4u-elasticity.toml; EA 5e4 N, the lower
+        // end of robots/irma4u.toml's stated range (its 1e5 N moves the estimates by
+        // less than check 3 needs on this window).
         case("elasticity", Base::Noise, CH, |n| {
             vec![Box::new(Elasticity {
                 stiffness: vec![5e4; n],
@@ -448,8 +448,8 @@ fn irma4u_cases() -> Vec<Case> {
                 in_drive: false,
             })]
         }),
-        // models/scenarios/irma4u-homing-offset.toml: in the drive, twice these
-        // slacken cable 3 at the window's end.
+        // models/scenarios/irma4u-homing-offset.toml as they are: in the drive, twice
+        // these bring a tension down to ~7 N.
         case("homing_offset (drive)", Base::Elastic, CH, |_| {
             vec![Box::new(HomingOffset {
                 offsets: vec![1e-3, -5e-4, 0.0, 2e-4],
@@ -519,11 +519,12 @@ fn irma4u_cases() -> Vec<Case> {
                 start: CreepStart::Relaxed,
             })]
         }),
-        // models/scenarios/irma4u-latency.toml's 0.2 s is invisible at 1 cm/s on a
-        // 1e4 N rope; 2 s (assumed) is 20 samples.
+        // 2 s (assumed, 20 samples): at 1 cm/s the tensions change too little in
+        // models/scenarios/irma4u-latency.toml's 0.2 s for check 3.
         case("latency tension", Base::Soft, CH, |_| {
             latency(ChannelGroup::Tension, 2.0)
         }),
+        // models/scenarios/irma4u-latency.toml's 0.2 s, 2 samples.
         case("latency length", Base::Noise, CH, |_| {
             latency(ChannelGroup::Length, 0.2)
         }),
@@ -588,6 +589,7 @@ fn ipanema3_cases() -> Vec<Case> {
         // 2 mm (assumed): lasers see the absolute straight length.
         case("frame_anchor (lasers)", Base::Elastic, Z, fa(2e-3)),
         case("platform_anchor (lasers)", Base::Elastic, Z, pa(2e-3)),
+        // 0.2 s (assumed): 1 cm of path at 5 cm/s.
         case("latency laser", Base::Elastic, Z, |_| {
             latency(ChannelGroup::Laser, 0.2)
         }),

@@ -84,6 +84,7 @@ pub fn candidates(
             effect: EffectRef {
                 kind: tag.to_string(),
                 cables: vec![k + 1],
+                channel: None,
             },
             block,
             directions: (0..comps)
@@ -97,6 +98,7 @@ pub fn candidates(
             effect: EffectRef {
                 kind: tag.to_string(),
                 cables: Vec::new(),
+                channel: None,
             },
             block,
             directions: ds,
@@ -253,6 +255,7 @@ pub fn candidates(
                 effect: EffectRef {
                     kind: "latency".into(),
                     cables: Vec::new(),
+                    channel: Some(name.to_string()),
                 },
                 block: Block::Latency,
                 directions: vec![vec![(lay.at(Block::Latency, g), 1.0)]],

@@ -540,9 +540,10 @@ pub fn diagnose(
             FoundEffect {
                 kind: c.effect.kind.clone(),
                 cables: c.effect.cables.clone(),
+                channel: c.effect.channel.clone(),
                 parameters,
                 uncertainty,
-                gain: *gain,
+                gain: gain.clamp(0.0, 1.0),
                 ambiguous_with: amb.clone(),
             }
         })

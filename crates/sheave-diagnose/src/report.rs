@@ -669,6 +669,7 @@ mod tests {
             ambiguous_with: vec![EffectRef {
                 kind: "length_offset".into(),
                 cables: vec![2],
+                channel: None,
             }],
         };
         let tension = ["0-50 N", "50-100 N", "100-150 N", "150-200 N"];

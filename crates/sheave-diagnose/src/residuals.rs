@@ -102,44 +102,7 @@ pub struct Source {
 }
 
 fn column_slope(data: &Dataset, col: usize, angle: bool) -> Vec<f64> {
-    let n = data.len();
-    let mut out = vec![0.0; n];
-    let Some(tc) = data.column("t") else {
-        return out;
-    };
-    for seg in data.segments() {
-        let idx: Vec<usize> = seg
-            .clone()
-            .filter(|&r| data.value(r, col).is_finite())
-            .collect();
-        if idx.len() < 2 {
-            continue;
-        }
-        let d = |a: usize, b: usize| {
-            let dv = data.value(b, col) - data.value(a, col);
-            let dv = if angle { wrap_angle(dv) } else { dv };
-            let dt = data.value(b, tc) - data.value(a, tc);
-            if dt > 0.0 { dv / dt } else { 0.0 }
-        };
-        // Each row takes the slope of the finite samples around it.
-        let mut j = 0;
-        for r in seg {
-            while j + 1 < idx.len() && idx[j + 1] <= r {
-                j += 1;
-            }
-            let (a, b) = if j + 1 < idx.len() {
-                if idx[j] == r && j > 0 {
-                    (idx[j - 1], idx[j + 1])
-                } else {
-                    (idx[j], idx[j + 1])
-                }
-            } else {
-                (idx[j - 1], idx[j])
-            };
-            out[r] = d(a, b);
-        }
-    }
-    out
+    sheave_estimate::effect_model::shift_column(data, col, 0.0, angle).1
 }
 
 impl Source {

@@ -38,6 +38,9 @@ pub struct EffectRef {
     pub kind: String,
     /// Cables it acts on (1-based); empty for a global effect.
     pub cables: Vec<usize>,
+    /// The channel group of a `latency` (`length`, ..., `truth`), else absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channel: Option<String>,
 }
 
 /// One effect the diagnosis found.
@@ -48,6 +51,9 @@ pub struct FoundEffect {
     pub kind: String,
     /// Cables it acts on (1-based); empty for a global effect.
     pub cables: Vec<usize>,
+    /// The channel group of a `latency`, else absent.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub channel: Option<String>,
     /// Parameters with the effects file's names and layout (per-cable arrays in
     /// cable order), SI.
     pub parameters: BTreeMap<String, serde_json::Value>,

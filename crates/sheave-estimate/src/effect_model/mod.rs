@@ -16,7 +16,7 @@ mod prepare;
 
 pub use params::{Block, EffectParams, FixedSettings, LATENCY_GROUPS, Layout, ParamId};
 pub use predict::{CableRow, DenseTheta, NoTheta, RowEffects, ThetaSink};
-pub use prepare::Prepared;
+pub use prepare::{Prepared, shift_column, time_runs};
 
 use crate::channel::{Builtin, EvalContext, EvalError};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};

@@ -55,15 +55,38 @@ fn group_columns(data: &Dataset, g: ChannelGroup) -> Vec<usize> {
         .collect()
 }
 
+/// Runs of rows whose time stamps do not decrease: one continuous recording each
+/// (segment ids split a path, not the clock, so a latency shift crosses them).
+pub fn time_runs(data: &Dataset) -> Vec<std::ops::Range<usize>> {
+    let n = data.len();
+    let Some(tc) = data.column("t") else {
+        return if n == 0 { Vec::new() } else { vec![0..n] };
+    };
+    let mut out = Vec::new();
+    let mut start = 0;
+    for r in 1..n {
+        if data.value(r, tc) < data.value(r - 1, tc) {
+            out.push(start..r);
+            start = r;
+        }
+    }
+    if n > 0 {
+        out.push(start..n);
+    }
+    out
+}
+
 /// Resamples column `col` at `t + delay` (the value the sensor reports `delay` later,
-/// i.e. what was true at `t`), linearly between the segment's finite samples, holding
-/// the end values outside them (slope 0 there). Angles interpolate along the short arc.
-fn shift_column(data: &Dataset, col: usize, delay: f64, angle: bool) -> (Vec<f64>, Vec<f64>) {
+/// i.e. what was true at `t`), linearly between the finite samples of the row's
+/// continuous recording ([`time_runs`]), holding the end values outside them (slope 0
+/// there). Angles interpolate along the short arc. With `delay = 0` the slopes are the
+/// column's time derivative (forward differences).
+pub fn shift_column(data: &Dataset, col: usize, delay: f64, angle: bool) -> (Vec<f64>, Vec<f64>) {
     let t_col = data.column("t");
     let n = data.len();
     let mut values = vec![f64::NAN; n];
     let mut slopes = vec![0.0; n];
-    for seg in data.segments() {
+    for seg in time_runs(data) {
         let pts: Vec<(f64, f64)> = seg
             .clone()
             .filter_map(|r| {
