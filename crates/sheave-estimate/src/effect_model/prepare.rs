@@ -60,7 +60,7 @@ fn group_columns(data: &Dataset, g: ChannelGroup) -> Vec<usize> {
 pub fn time_runs(data: &Dataset) -> Vec<std::ops::Range<usize>> {
     let n = data.len();
     let Some(tc) = data.column("t") else {
-        return if n == 0 { Vec::new() } else { vec![0..n] };
+        return std::iter::once(0..n).filter(|r| !r.is_empty()).collect();
     };
     let mut out = Vec::new();
     let mut start = 0;
