@@ -663,6 +663,7 @@ mod tests {
         let effect = FoundEffect {
             kind: "cable_stretch".into(),
             cables: vec![1, 2],
+            channel: None,
             parameters: k(json!([1.5e-4, 2.0e-4])),
             uncertainty: k(json!([3e-6, 4e-6])),
             gain: 0.8,
