@@ -377,7 +377,7 @@ fn check_channels(robot: &Robot, kind: &str, x: &PoseVector) -> Result<(), TestC
             &label
         );
 
-        // AHRS channels predict the roll-pitch-yaw of R (conventions.md).
+        // AHRS channels predict the roll-pitch-yaw of R (`docs/kinematics.md`).
         if kind.starts_with("ahrs_") {
             let rpy = rpy_from_rotation(&Pose::from_vector(x).rotation());
             let axis = ["ahrs_roll", "ahrs_pitch", "ahrs_yaw"]

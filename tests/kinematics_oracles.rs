@@ -1,5 +1,5 @@
 //! Oracles for the swivel-pulley and point-anchor kinematics (issue 2, section 3;
-//! `conventions.md`, "Swivel pulley geometry").
+//! `docs/kinematics.md`).
 //!
 //! - (a) the wrap-beyond-pi oracle of the issue;
 //! - (b) agreement with a brute-force search for the tangent point, which shares none
@@ -328,7 +328,7 @@ proptest! {
         prop_assert!((st.straight_length - eq2).abs() <= 10.0 * tol, "{} vs {eq2}", st.straight_length);
         prop_assert!((st.wrap_angle - (PI - st.tangency_angle)).abs() <= 1e-15);
         prop_assert!(st.wrap_angle > 0.0 && st.wrap_angle < 2.0 * PI);
-        // Gradients as conventions.md states them.
+        // Gradients as docs/kinematics.md states them.
         let sigma = st.swivel_angle.unwrap();
         prop_assert_eq!(st.length_gradient, st.direction);
         let ds = (p.j * sigma.cos() - p.i * sigma.sin()) / sc.s;

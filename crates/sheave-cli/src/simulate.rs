@@ -25,7 +25,7 @@ pub struct SimulateArgs {
     /// Random seed (same seed, same bytes).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Output dataset (CSV, conventions.md format).
+    /// Output dataset (CSV, docs/datasets.md format).
     #[arg(short = 'o', long = "output")]
     pub output: PathBuf,
     /// Output truth file (TOML): every effect with its parameters, and the homing.

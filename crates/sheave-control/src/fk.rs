@@ -4,7 +4,7 @@
 //! # Least squares
 //! Given lengths `l_hat` (m), the FK pose minimises
 //! `f(x) = 1/2 sum_i w_i (l_i(x) - l_hat_i)^2`
-//! with `l_i` the *pulley* model (conventions.md: wrap on the swivel pulley plus the
+//! with `l_i` the *pulley* model (`docs/kinematics.md`: wrap on the swivel pulley plus the
 //! straight segment, the DCLM paper's ref. [11]) or the *standard* model (the DCLM
 //! paper's Eq. 1: a straight line from the frame anchor, here the pulley entry point
 //! D, to the platform anchor). It is solved by the project's estimator (Gauss-Newton,
@@ -46,7 +46,7 @@ use sheave_model::{PointAnchor, Pose, PoseFrame, PoseVector, Robot};
 pub enum LengthModel {
     /// Straight line from D to the platform anchor (the DCLM paper's Eq. 1).
     Standard,
-    /// Swivel pulley: wrap plus straight segment (the paper's ref. [11]; conventions.md).
+    /// Swivel pulley: wrap plus straight segment (the paper's ref. [11]; `docs/kinematics.md`).
     Pulley,
 }
 

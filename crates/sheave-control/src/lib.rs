@@ -1,7 +1,7 @@
 //! # sheave-control
 //!
 //! Controllers of cable-driven parallel robots, run in closed loop with the simulator
-//! (issue 5, the DCLM paper `../shared/papers/dclm-sensors-ipanema3.txt`):
+//! (the DCLM paper, *Accuracy improvement for CDPRs based on direct cable length measurement sensors*):
 //!
 //! | piece | module |
 //! |---|---|

@@ -1,4 +1,4 @@
-//! Datasets in the CSV format of `conventions.md`: a header row, then one row per
+//! Datasets in the CSV format of `docs/datasets.md`: a header row, then one row per
 //! sample; `t` is required and increasing; empty cells are missing values. A cell that
 //! is not a finite number is an error naming the file, row and column.
 
@@ -255,7 +255,7 @@ impl Dataset {
             column: Some(name.to_string()),
             message: format!("the column is missing, and {needed_by} needs it"),
             hint: format!(
-                "add a `{name}` column (conventions.md lists the dataset columns), or remove what needs it"
+                "add a `{name}` column (docs/datasets.md lists the dataset columns), or remove what needs it"
             ),
         }
     }

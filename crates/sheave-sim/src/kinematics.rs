@@ -3,13 +3,13 @@
 //! angles, the pose gradient and pose Hessian of each cable length, and the gravity
 //! potential with its gradient and Hessian.
 //!
-//! Pose coordinates are `zeta = [x, y, z, roll, pitch, yaw]` (conventions.md). All
+//! Pose coordinates are `zeta = [x, y, z, roll, pitch, yaw]` (`docs/datasets.md`, "Conventions"). All
 //! derivatives are analytic; `tests` checks them against finite differences.
 
 use nalgebra::{Matrix3, Matrix6, Vector3, Vector6};
 use sheave_model::{Cable, CableState, FrameAnchor, GeometryError, PoseVector};
 
-/// Standard gravity (m/s^2), conventions.md: `g = [0, 0, -9.80665]`.
+/// Standard gravity (m/s^2), `docs/kinematics.md`: `g = [0, 0, -9.80665]`.
 pub const GRAVITY: f64 = 9.80665;
 
 /// A pose with its rotation and the rotation's first and second angle derivatives.
@@ -72,7 +72,7 @@ impl RotationDerivatives {
 /// One cable evaluated to second order at a pose.
 #[derive(Clone, Copy, Debug)]
 pub struct CableEval {
-    /// The first-order kinematics (conventions.md).
+    /// The first-order kinematics (`docs/kinematics.md`).
     pub state: CableState,
     /// World position of the platform anchor A.
     pub anchor: Vector3<f64>,
