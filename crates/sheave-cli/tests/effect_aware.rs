@@ -45,12 +45,11 @@
 //! constrained; channels `models/ipanema3-lengths.toml` or `models/ipanema3-
 //! lasers.toml`) on 200 samples of a 1 m straight scan through the home pose at
 //! 5 cm/s, 0.1 s (assumed, inside the DCLM grid of `models/trajectories/
-//! ipanema3-grid.toml`). Each run is one segment: the scan's 5 cm balance segments
-//! are one continuous motion, and the latency model resamples within a segment only,
-//! holding the end value over a segment's last `delay` (`docs/effects.md`,
-//! "Timing").
-//! For that hold the figures leave out the last [`TAIL`] samples of every run (all
-//! cases alike). Latency delays are whole multiples of the sample period: the
+//! ipanema3-grid.toml`). The IRMA4U window keeps the scan's segment ids (a new
+//! one every 5 cm balance point): the latency model resamples across them, along
+//! the continuous recording, and holds the end value over the recording's last
+//! `delay` (`EffectModel::prepare`). For that hold the figures leave out the last
+//! [`TAIL`] samples of every run (all cases alike). Latency delays are whole multiples of the sample period: the
 //! simulator's latency is sample-and-hold, the model's a linear resampling, and the
 //! two agree there (`docs/effects.md`, "Timing").
 //!
@@ -199,11 +198,7 @@ fn irma4u() -> Rig {
     let t0 = all[start].t;
     let steps = all[start..start + IRMA4U_SAMPLES]
         .iter()
-        .map(|s| Step {
-            t: s.t - t0,
-            segment: 0,
-            ..*s
-        })
+        .map(|s| Step { t: s.t - t0, ..*s })
         .collect();
     Rig {
         name: "irma4u",
@@ -230,10 +225,7 @@ waypoints = [[-0.5, -0.25, -0.1, 0.0, 0.0, 0.0], [0.5, 0.25, 0.1, 0.0, 0.0, 0.0]
         trajectory,
         path: PathBuf::from("ipanema3-short-scan.toml"),
     };
-    let mut steps = src.steps(&robot, Some(200)).unwrap();
-    for s in &mut steps {
-        s.segment = 0;
-    }
+    let steps = src.steps(&robot, Some(200)).unwrap();
     Rig {
         name: "ipanema3",
         robot,
