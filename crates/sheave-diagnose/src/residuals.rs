@@ -222,10 +222,9 @@ pub fn floors(
         .map(|c| {
             let mut d = Vec::new();
             for w in 1..src.rows.len() {
+                // Neighbouring used rows (a tracker slower than the sensors leaves
+                // gaps between them; an effect still barely changes over one).
                 let (r0, r1) = (src.rows[w - 1], src.rows[w]);
-                if r1 != r0 + 1 {
-                    continue;
-                }
                 if let Some(s) = seg_col
                     && src.data.value(r0, s) != src.data.value(r1, s)
                 {
