@@ -39,6 +39,10 @@ pub struct DiagnoseArgs {
     /// Write a report (Markdown and SVG) into this directory.
     #[arg(long)]
     pub report: Option<String>,
+    /// Write constant error models at the estimated floors (an error-model file for
+    /// `estimate --errors`): what the noise-like effects come out as.
+    #[arg(long)]
+    pub errors_out: Option<String>,
 }
 
 /// Runs the subcommand.
@@ -88,6 +92,19 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
         })?;
         let header = "# Effects found by `sheave diagnose` (docs/diagnosis.md). Loads in\n# `sheave simulate --scenario` and `sheave estimate --effects`.\n";
         crate::write_atomic(path, &format!("{header}{text}"))?;
+    }
+    if let Some(path) = &a.errors_out {
+        let set = sheave_diagnose::diagnose::floor_models(&robot, &d.floor)?;
+        let text = set
+            .to_toml(
+                &robot.name,
+                &format!(
+                    "constant error models at the noise floors sheave diagnose estimated from {}",
+                    a.data
+                ),
+            )
+            .map_err(|e| format!("{path}: {e}; fix: report this as a bug"))?;
+        crate::write_atomic(path, &text)?;
     }
     if let Some(dir) = &a.report {
         sheave_diagnose::report::write_report(

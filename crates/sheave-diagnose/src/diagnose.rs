@@ -198,6 +198,45 @@ fn specs(channels: &[LoggedChannel], floors: &[f64]) -> Vec<ChannelSpec> {
         .collect()
 }
 
+/// Constant error models at the diagnosis's floors, one per channel of `floors`
+/// (what the noise-like effects come out as; `sheave fit-errors` fits
+/// tension-dependent envelopes to the same log).
+pub fn floor_models(robot: &Robot, floors: &BTreeMap<String, f64>) -> Result<ChannelSet, String> {
+    let (channels, _) = {
+        let mut v = Vec::new();
+        for c in &robot.cables {
+            let i = c.index;
+            for (name, b) in [
+                (format!("l_{i}"), Builtin::CableLength(i)),
+                (format!("sigma_{i}"), Builtin::SwivelAngle(i)),
+                (format!("laser_{i}"), Builtin::Laser(i, 0.0)),
+            ] {
+                if floors.contains_key(&name) {
+                    v.push((name, b));
+                }
+            }
+        }
+        for (k, n) in ["roll", "pitch", "yaw"].iter().enumerate() {
+            if floors.contains_key(*n) {
+                v.push((n.to_string(), Builtin::Ahrs(k)));
+            }
+        }
+        (v, ())
+    };
+    let logged: Vec<LoggedChannel> = channels
+        .iter()
+        .map(|(name, b)| LoggedChannel {
+            name: name.clone(),
+            builtin: *b,
+            cable: None,
+            angle: false,
+            group: 0,
+        })
+        .collect();
+    let fl: Vec<f64> = channels.iter().map(|(n, _)| floors[n]).collect();
+    ChannelSet::new(specs(&logged, &fl), robot)
+}
+
 fn pose_error(
     robot: &Robot,
     set_specs: Vec<ChannelSpec>,

@@ -57,7 +57,11 @@ fn lab_like_log(delay: f64) -> String {
     let keep: Vec<usize> = (0..header.len())
         .filter(|&k| !header[k].starts_with("cmd_"))
         .collect();
-    let mut out = keep.iter().map(|&k| header[k].as_str()).collect::<Vec<_>>().join(",");
+    let mut out = keep
+        .iter()
+        .map(|&k| header[k].as_str())
+        .collect::<Vec<_>>()
+        .join(",");
     out.push('\n');
     for (k, r) in rows.iter_mut().enumerate() {
         // The tracker at a fifth of the sensors' rate.
@@ -73,7 +77,11 @@ fn lab_like_log(delay: f64) -> String {
         if k % 61 == 3 {
             r[col("tau_4")] = "0".into();
         }
-        out += &keep.iter().map(|&c| r[c].as_str()).collect::<Vec<_>>().join(",");
+        out += &keep
+            .iter()
+            .map(|&c| r[c].as_str())
+            .collect::<Vec<_>>()
+            .join(",");
         out.push('\n');
     }
     out
@@ -97,7 +105,10 @@ fn finds_a_late_tracker_on_a_lab_like_log_and_estimation_corrects_it() {
     assert_eq!(e.channel.as_deref(), Some("truth"));
     let found = e.parameters["delay"].as_f64().unwrap();
     let sigma = e.uncertainty["delay"].as_f64().unwrap();
-    assert!((found - delay).abs() < 0.2 * delay, "delay {found} +- {sigma}");
+    assert!(
+        (found - delay).abs() < 0.2 * delay,
+        "delay {found} +- {sigma}"
+    );
     assert!(d.shrink.sim_gap_before.is_none(), "no cmd_*: no replay");
     // Effect-aware estimation with the found effects corrects the timing.
     let set = || ChannelSet::load(repo("models/irma4u-constant.toml"), &robot).unwrap();
@@ -109,7 +120,8 @@ fn finds_a_late_tracker_on_a_lab_like_log_and_estimation_corrects_it() {
         ..GaussNewton::default()
     });
     let plain = Estimator::with_solver(robot.clone(), set(), solver);
-    let aware = Estimator::with_solver(robot.clone(), set(), solver).with_effects(out.model.clone());
+    let aware =
+        Estimator::with_solver(robot.clone(), set(), solver).with_effects(out.model.clone());
     let p = Summary::of(&plain.estimate(&data).unwrap());
     let a = Summary::of(&aware.estimate(&data).unwrap());
     let (p, a) = (p.pos_err_mean.unwrap(), a.pos_err_mean.unwrap());

@@ -62,7 +62,39 @@ struct RawSpec {
     error: Spanned<toml::Value>,
 }
 
+#[derive(serde::Serialize)]
+struct ModelFileOut<'a> {
+    robot: &'a str,
+    #[serde(skip_serializing_if = "str::is_empty")]
+    description: &'a str,
+    channel: Vec<SpecOut<'a>>,
+}
+
+#[derive(serde::Serialize)]
+struct SpecOut<'a> {
+    measure: &'a dyn Channel,
+    error: &'a dyn ErrorModel,
+}
+
 impl ChannelSet {
+    /// The set as the text of an error-model file (the format of `models/*.toml`, README "A short tour") for
+    /// robot `robot`, serialised (never formatted by hand).
+    pub fn to_toml(&self, robot: &str, description: &str) -> Result<String, String> {
+        let f = ModelFileOut {
+            robot,
+            description,
+            channel: self
+                .specs
+                .iter()
+                .map(|s| SpecOut {
+                    measure: s.channel.as_ref(),
+                    error: s.error.as_ref(),
+                })
+                .collect(),
+        };
+        toml::to_string(&f).map_err(|e| format!("cannot serialise the error models: {e}"))
+    }
+
     /// Checks `specs` against `robot`.
     pub fn new(specs: Vec<ChannelSpec>, robot: &Robot) -> Result<ChannelSet, String> {
         let set = ChannelSet {
