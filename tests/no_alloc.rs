@@ -1,4 +1,5 @@
-//! A solve allocates nothing (issue 2, section 6).
+//! A solve allocates nothing (`docs/estimation.md`, "Real-time design"), with and
+//! without effects (`docs/effects.md`).
 //!
 //! A counting `#[global_allocator]` wraps `std::alloc::System`. It counts allocations,
 //! zeroed allocations, reallocations and deallocations in global atomics, but only on a
@@ -351,4 +352,87 @@ fn covariance_on_request_allocates_nothing() {
         ..LevenbergMarquardt::default()
     });
     run(&IPANEMA3, solver, Tolerances::Tight, 10);
+}
+
+/// Effect-aware solves allocate nothing either, with every prediction-changing effect
+/// on (sag's catenary solve included): IRMA4U, Gauss-Newton and Levenberg-Marquardt,
+/// measurements predicted by the same effect model at random true poses.
+#[test]
+fn effect_aware_solves_allocate_nothing() {
+    use sheave::estimate::channel::Builtin;
+    use sheave::estimate::effect_model::{FixedSettings, HomingReference};
+    use sheave::model::PoseVector;
+    let robot = Robot::load(root("robots/irma4u.toml")).unwrap();
+    let n = robot.cable_count();
+    let mut p = EffectParams::zero(n);
+    p.compliance = vec![1e-5; n];
+    p.sag_weight = vec![0.03; n];
+    p.ratio_sensor = vec![0.014; n];
+    p.homing_sensor = vec![1e-3; n];
+    p.frame_anchor = vec![nalgebra::Vector3::new(1e-3, 0.0, -1e-3); n];
+    p.platform_anchor = vec![nalgebra::Vector3::new(5e-4, 0.0, 0.0); n];
+    p.pulley_radius = vec![5e-4; n];
+    p.swivel_offset = vec![3e-3; n];
+    p.ahrs_misalignment = [3e-3, -2e-3, 1e-2];
+    p.ahrs_bias = [1e-3, -1e-3, 0.0];
+    p.yaw_drift = 1e-6;
+    p.load_cell_offset = vec![1.0; n];
+    p.load_cell_gain = vec![0.01; n];
+    p.creep_compliance = vec![1e-6; n];
+    let fixed = FixedSettings {
+        toe: Some(vec![(2e-4, 10.0); n]),
+        ..FixedSettings::default()
+    };
+    let homing =
+        HomingReference::resolve(&robot, &sheave::effects::Homing::default(), "test").unwrap();
+    let model = EffectModel::new(&robot, p, fixed, homing).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    for solver in [gn(), lm()] {
+        let set = ChannelSet::load(root("models/irma4u-constant.toml"), &robot).unwrap();
+        let builtins: Vec<Builtin> = set
+            .specs
+            .iter()
+            .map(|s| s.channel.builtin(&robot).unwrap())
+            .collect();
+        let est = Estimator::with_solver(robot.clone(), set, solver).with_effects(model.clone());
+        let mut ws = est.workspace();
+        let mut solved = 0;
+        for k in 0..200 {
+            let truth = Pose::new(
+                rng.random_range(-0.3..0.3),
+                rng.random_range(-0.3..0.3),
+                rng.random_range(0.5..0.7),
+                rng.random_range(-0.02..0.02),
+                rng.random_range(-0.02..0.02),
+                rng.random_range(-0.01..0.01),
+            )
+            .to_vector();
+            ws.effects.t = 10.0 + k as f64;
+            for c in ws.effects.cables.iter_mut() {
+                c.tension = 40.0 + rng.random_range(0.0..30.0);
+                c.usable = true;
+                c.creep = 1e-5;
+            }
+            let z: Vec<f64> = builtins
+                .iter()
+                .map(|b| model.predict(*b, &truth, &ws.effects, None).unwrap().0)
+                .collect();
+            let mut x0: PoseVector = truth;
+            x0[0] += 0.01;
+            x0[5] += 0.005;
+            let (report, allocs, frees) = counted(|| {
+                for (i, zi) in z.iter().enumerate() {
+                    ws.set(i, *zi, 1e6, 1e-12);
+                }
+                est.solve_in(&mut ws, &x0)
+            });
+            assert_eq!((allocs, frees), (0, 0), "sample {k}: {allocs} allocations");
+            assert!(report.status.converged() && report.iterations > 0);
+            assert!(
+                Pose::from_vector(&report.pose).position_error(&Pose::from_vector(&truth)) < 1e-6
+            );
+            solved += 1;
+        }
+        assert_eq!(solved, 200);
+    }
 }
