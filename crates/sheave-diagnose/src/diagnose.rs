@@ -237,6 +237,33 @@ pub fn floor_models(robot: &Robot, floors: &BTreeMap<String, f64>) -> Result<Cha
     ChannelSet::new(specs(&logged, &fl), robot)
 }
 
+/// Per-row position errors of plain estimation of `data` (m; NaN where a solve failed).
+fn pose_errors(
+    robot: &Robot,
+    set_specs: Vec<ChannelSpec>,
+    errors: Option<&str>,
+    data: &Dataset,
+) -> Option<Vec<f64>> {
+    let set = match errors {
+        Some(p) => ChannelSet::load(p, robot).ok()?,
+        None => ChannelSet::new(set_specs, robot).ok()?,
+    };
+    let solver = AnySolver::GaussNewton(GaussNewton {
+        termination: Termination {
+            residual_tolerance: false,
+            ..Termination::default()
+        },
+        ..GaussNewton::default()
+    });
+    let est = Estimator::with_solver(robot.clone(), set, solver);
+    let r = est.estimate(data).ok()?;
+    Some(
+        r.iter()
+            .map(|e| e.position_error.unwrap_or(f64::NAN))
+            .collect(),
+    )
+}
+
 fn pose_error(
     robot: &Robot,
     set_specs: Vec<ChannelSpec>,
@@ -424,7 +451,17 @@ pub fn diagnose(
     let fl = floors(&train_src, &channels, &r_train, &prior);
     let m = channels.len();
     let drv = gapmap::drivers(&train_src, &channels);
-    let (maps, strongest) = gapmap::maps(&drv, &channels, &r_train, &fl);
+    let train_rows_data = train_src.data.select(
+        &train_src.rows,
+        &format!("{} (training)", train_src.data.source()),
+    );
+    let train_pose_err = pose_errors(
+        robot,
+        specs(&channels, &fl),
+        opts.errors.as_deref(),
+        &train_rows_data,
+    );
+    let (maps, strongest) = gapmap::maps(&drv, &channels, &r_train, &fl, train_pose_err.as_deref());
     let gap = Gap {
         channels: channel_gaps(&channels, &r_train, &fl),
         maps,

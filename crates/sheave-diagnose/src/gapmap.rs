@@ -148,6 +148,7 @@ pub fn maps(
     channels: &[LoggedChannel],
     resid: &[f64],
     floors: &[f64],
+    pose_err: Option<&[f64]>,
 ) -> (Vec<DriverMap>, Vec<Option<(usize, f64)>>) {
     let m = channels.len();
     let mut out = Vec::new();
@@ -238,11 +239,45 @@ pub fn maps(
             }
             ex_map.insert(ch.name.clone(), ex);
         }
+        // The plain estimator's position error by the same bins, the row's driver being
+        // the mean over its channels (the mean tension for the tension driver).
+        let pose_error = pose_err.map(|pe| {
+            let mut s = vec![0.0; nb];
+            let mut k = vec![0usize; nb];
+            for (i, e) in pe.iter().enumerate() {
+                let vals_i: Vec<f64> = (0..m)
+                    .map(|c| vals[i * m + c])
+                    .filter(|v| v.is_finite())
+                    .collect();
+                if vals_i.is_empty() || !e.is_finite() {
+                    continue;
+                }
+                let x = vals_i.iter().sum::<f64>() / vals_i.len() as f64;
+                let b = if discrete {
+                    edges.iter().position(|v| *v == x)
+                } else {
+                    Some(
+                        edges
+                            .partition_point(|v| *v <= x)
+                            .saturating_sub(1)
+                            .min(nb - 1),
+                    )
+                };
+                if let Some(b) = b {
+                    s[b] += e;
+                    k[b] += 1;
+                }
+            }
+            (0..nb)
+                .map(|b| if k[b] > 0 { s[b] / k[b] as f64 } else { 0.0 })
+                .collect()
+        });
         out.push(DriverMap {
             driver: name.clone(),
             bins: labels,
             excess: ex_map,
             counts,
+            pose_error,
         });
     }
     (out, best)

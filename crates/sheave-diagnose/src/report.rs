@@ -655,6 +655,7 @@ mod tests {
             bins: bins.iter().map(|b| b.to_string()).collect(),
             excess: per_channel(|f| (0..n).map(|k| scale * f * k as f64).collect()),
             counts: (0..n).map(|k| if k == 1 { 0 } else { 10 }).collect(),
+            pose_error: None,
         }
     }
 

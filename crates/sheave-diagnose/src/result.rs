@@ -88,6 +88,9 @@ pub struct DriverMap {
     pub excess: BTreeMap<String, Vec<f64>>,
     /// Samples per bin.
     pub counts: Vec<usize>,
+    /// Mean position error of the plain estimator per bin (m), where it was run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub pose_error: Option<Vec<f64>>,
 }
 
 /// Where the gap lies.
