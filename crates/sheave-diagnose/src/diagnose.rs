@@ -31,7 +31,7 @@ pub struct Options {
     /// model (verdict `none`). Assumed: 0.3 (an RMS 4.4 % above the floor).
     pub none_threshold: f64,
     /// A candidate is accepted when it removes at least this fraction of the
-    /// held-out excess energy (assumed 5 %) ...
+    /// held-out excess energy that remains before it (assumed 5 %) ...
     pub min_gain: f64,
     /// ... and at least this many whitened units per fitted scalar (a chi-square
     /// margin; assumed 25, five standard deviations of one degree of freedom).
@@ -534,7 +534,10 @@ pub fn diagnose(
                 break;
             };
             let q = cands[*best].directions.len() as f64;
-            if bf.gain_h < (opts.min_gain * e0).max(opts.min_gain_per_parameter * q) {
+            // The gain is judged against the excess that remains (a second, smaller
+            // effect after a dominant one), never below the chi-square margin.
+            let remaining = ho.excess_energy().max(0.0);
+            if bf.gain_h < (opts.min_gain * remaining).max(opts.min_gain_per_parameter * q) {
                 break;
             }
             // Ambiguity: others with a near gain whose residual pattern is close.

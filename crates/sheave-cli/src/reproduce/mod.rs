@@ -1,6 +1,7 @@
 //! `sheave reproduce <paper>`: the papers' experiments, run on the simulator.
 
 pub mod dclm;
+pub mod diagnosis;
 pub mod tension_aware;
 
 use std::path::{Path, PathBuf};
@@ -12,6 +13,8 @@ pub enum Paper {
     TensionAware(tension_aware::Args),
     /// The DCLM paper on IPAnema 3: Table 4, Figs. 6-7 (--realtime: 1 ms controller).
     Dclm(dclm::Args),
+    /// The sim-to-real gap diagnosis scored on simulated logs (docs/diagnosis.md).
+    Diagnosis(diagnosis::Args),
 }
 
 /// Arguments of `sheave reproduce`.
@@ -27,6 +30,7 @@ pub fn run(a: &ReproduceArgs) -> Result<(), String> {
     match &a.paper {
         Paper::TensionAware(x) => tension_aware::run(x),
         Paper::Dclm(x) => dclm::run(x),
+        Paper::Diagnosis(x) => diagnosis::run(x),
     }
 }
 

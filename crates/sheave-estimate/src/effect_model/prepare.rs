@@ -79,8 +79,9 @@ pub fn time_runs(data: &Dataset) -> Vec<std::ops::Range<usize>> {
 /// Resamples column `col` at `t + delay` (the value the sensor reports `delay` later,
 /// i.e. what was true at `t`), linearly between the finite samples of the row's
 /// continuous recording ([`time_runs`]), holding the end values outside them (slope 0
-/// there). Angles interpolate along the short arc. With `delay = 0` the slopes are the
-/// column's time derivative (forward differences).
+/// there). Angles interpolate along the short arc. At a sample time the slope is the
+/// central difference of its neighbours (with `delay = 0`: the column's time
+/// derivative, free of the sample's own noise).
 pub fn shift_column(data: &Dataset, col: usize, delay: f64, angle: bool) -> (Vec<f64>, Vec<f64>) {
     let t_col = data.column("t");
     let n = data.len();
@@ -104,7 +105,16 @@ pub fn shift_column(data: &Dataset, col: usize, delay: f64, angle: bool) -> (Vec
             while j + 1 < pts.len() && pts[j + 1].0 <= t {
                 j += 1;
             }
-            let (v, s) = if t <= pts[0].0 || pts.len() == 1 {
+            let on_sample = (t - pts[j].0).abs() <= 1e-12 * (1.0 + t.abs());
+            let (v, s) = if on_sample && j > 0 && j + 1 < pts.len() {
+                // On a sample: the central slope, which is uncorrelated with that
+                // sample's own noise (a one-sided slope shares it with the residual
+                // and would let a latency "fit" the noise).
+                let (t0, v0) = pts[j - 1];
+                let (t1, v1) = pts[j + 1];
+                let dv = if angle { wrap_angle(v1 - v0) } else { v1 - v0 };
+                (pts[j].1, if t1 > t0 { dv / (t1 - t0) } else { 0.0 })
+            } else if t <= pts[0].0 || pts.len() == 1 {
                 (pts[0].1, 0.0)
             } else if j + 1 >= pts.len() {
                 (pts[pts.len() - 1].1, 0.0)
