@@ -80,6 +80,12 @@ pub struct BenchArgs {
     /// Seed of the sample generator.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Instead of timing, run `--rounds` untimed passes of one workload over the
+    /// samples, for an instruction count under callgrind (docs/estimation.md,
+    /// "Performance"): `gn`, `lm` (IRMA4U), `ipanema3` (GN), `eval` (one evaluation
+    /// of IRMA4U's residuals and rows per sample), `none` (the setup alone).
+    #[arg(long, value_name = "WORKLOAD")]
+    pub count: Option<String>,
 }
 
 /// Consecutive solves of one sample per timed batch (amortises the clock reads).
@@ -704,6 +710,25 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let m = irma.channels.len();
     let mut cache: Vec<Cache> = vec![None; irma.robot.cable_count()];
 
+    if let Some(what) = &args.count {
+        let (solves, evals) = match what.as_str() {
+            "gn" => counted_solves(&gn, &mut ws_gn, &irma.samples, args.rounds),
+            "lm" => counted_solves(&lm, &mut ws_lm, &irma.samples, args.rounds),
+            "ipanema3" => counted_solves(&ipa_gn, &mut ws_ipa, &ipa.samples, args.rounds),
+            "eval" => counted_evaluations(&irma, &mut cache, args.rounds),
+            "none" => (0, 0),
+            other => {
+                return Err(format!(
+                    "bench: --count {other}: give gn, lm, ipanema3, eval or none"
+                ));
+            }
+        };
+        println!(
+            "counted workload `{what}`: {solves} solves, {evals} evaluations; divide callgrind's inclusive counts of counted_solves / counted_evaluations by these"
+        );
+        return Ok(());
+    }
+
     // Untimed pass: accuracy and effort of sheave's solvers.
     let out_gn: Vec<Outcome> = (0..n)
         .map(|i| sheave_solve(&gn, &mut ws_gn[i], &irma.samples[i]))
@@ -953,6 +978,47 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "residuals: the peer's cost equals sheave's at every start to {resid_rel:.1e} (relative)"
     );
     Ok(())
+}
+
+/// `rounds` untimed passes of `est` over `samples` (the `--count` workload); returns
+/// the solves and residual evaluations done. Not inlined, so callgrind can isolate it.
+#[inline(never)]
+pub fn counted_solves(
+    est: &Estimator,
+    ws: &mut [Workspace],
+    samples: &[Sample],
+    rounds: usize,
+) -> (u64, u64) {
+    let (mut solves, mut evals) = (0, 0);
+    for _ in 0..rounds {
+        for (ws, s) in ws.iter_mut().zip(samples) {
+            let r = black_box(est.solve_in(ws, black_box(&s.start)));
+            solves += 1;
+            evals += r.evaluations as u64;
+        }
+    }
+    (solves, evals)
+}
+
+/// `rounds` passes of one evaluation of every residual and Jacobian row of `p` at each
+/// sample's start (the `--count eval` workload, the body of [`eval_runner`]).
+#[inline(never)]
+pub fn counted_evaluations(p: &Problem, cache: &mut [Cache], rounds: usize) -> (u64, u64) {
+    let mut evals = 0;
+    for _ in 0..rounds {
+        for s in &p.samples {
+            let mut ctx = EvalContext::new(&p.robot, black_box(&s.start), cache);
+            let mut acc = 0.0;
+            for c in &p.channels {
+                if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
+                    acc += h + row[0] + row[5];
+                }
+            }
+            black_box(acc);
+            evals += 1;
+        }
+    }
+    (0, evals)
 }
 
 /// A timed sheave solver over `samples`, one workspace per sample.

@@ -82,15 +82,25 @@ impl<'a> EvalContext<'a> {
     #[inline]
     pub fn cable(&mut self, index: usize) -> Result<CableView<'_>, GeometryError> {
         let k = index - 1;
+        // The first channel of a cable evaluates it (out of line, it is large); the
+        // others read the cache, inlined into the caller.
         if self.cache[k].is_none() {
-            self.cache[k] = Some(self.robot.cables[k].evaluate(&self.frame)?);
+            self.fill(k)?;
         }
-        let (state, offset) = self.cache[k].as_ref().expect("filled above");
+        let Some((state, offset)) = &self.cache[k] else {
+            unreachable!("filled above")
+        };
         Ok(CableView {
             state,
             offset,
             frame: &self.frame,
         })
+    }
+
+    #[inline(never)]
+    fn fill(&mut self, k: usize) -> Result<(), GeometryError> {
+        self.cache[k] = Some(self.robot.cables[k].evaluate(&self.frame)?);
+        Ok(())
     }
 
     /// Pose-Jacobian row of a scalar of the platform point with offset `offset`.
@@ -133,7 +143,7 @@ pub enum Builtin {
 
 impl Builtin {
     /// Prediction and Jacobian row.
-    #[inline]
+    #[inline(always)]
     pub fn predict(&self, ctx: &mut EvalContext<'_>) -> Result<(f64, [f64; 6]), GeometryError> {
         match *self {
             Builtin::CableLength(c) => {

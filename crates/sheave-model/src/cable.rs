@@ -173,7 +173,9 @@ impl SwivelPulley {
             return Err(GeometryError::InsidePulley { cable, gap });
         }
         let sigma = rj.atan2(ri);
-        let (sin_s, cos_s) = (rj / s, ri / s);
+        // Four divisions in all: 1/s, q, 1/(1 + q^2) and 1/|a - b|, each reused.
+        let inv_s = 1.0 / s;
+        let (sin_s, cos_s) = (rj * inv_s, ri * inv_s);
         let u = self.i * cos_s + self.j * sin_s;
         // psi = 2 atan(h/s + sqrt((h/s)^2 + 1 - 2r/s)); the root is sqrt(gap)/s, so reuse
         // `gap` (recomputing it rounds differently and can go negative just outside the
@@ -181,22 +183,22 @@ impl SwivelPulley {
         // cancellation; both denominators are positive once gap > 0.
         let root = gap.sqrt();
         let q = if h >= 0.0 {
-            (h + root) / s
+            (h + root) * inv_s
         } else {
             (s - 2.0 * r) / (root - h)
         };
         let psi = 2.0 * q.atan();
         let beta = PI - psi;
         // sin and cos of psi = 2 atan(q) from the half-angle tangent q, without sin_cos.
-        let q2 = 1.0 + q * q;
-        let (sin_p, cos_p) = (2.0 * q / q2, (1.0 - q * q) / q2);
+        let inv_q2 = 1.0 / (1.0 + q * q);
+        let (sin_p, cos_p) = (2.0 * q * inv_q2, (1.0 - q * q) * inv_q2);
         let center = self.d + u * r;
         let n = u * cos_p + self.k * sin_p;
         let exit_point = center + n * r;
         let direction = u * sin_p - self.k * cos_p;
         let straight = root;
-        let straight_gradient = (self.k * h + u * (s - r)) / straight;
-        let swivel_gradient = (self.j * cos_s - self.i * sin_s) / s;
+        let straight_gradient = (self.k * h + u * (s - r)) * (1.0 / straight);
+        let swivel_gradient = (self.j * cos_s - self.i * sin_s) * inv_s;
         Ok(CableState {
             length: r * beta + straight,
             straight_length: straight,

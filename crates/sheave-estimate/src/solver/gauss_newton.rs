@@ -17,23 +17,25 @@ impl Solver for GaussNewton {
     fn solve<P: PoseProblem>(&self, problem: &mut P, x0: &PoseVector) -> SolveReport {
         let t = &self.termination;
         let mut x = *x0;
-        let mut dx = Vector6::zeros();
+        let mut dx = [0.0; 6];
         let mut evaluations = 1;
-        let mut n = match Normal::at(problem, &x) {
-            Ok(n) => n,
-            Err(e) => return failed(&x, e, 0, 1, f64::NAN, &dx),
-        };
+        let mut n = Normal::ZERO;
+        if let Err(e) = n.accumulate(problem, &x) {
+            return failed(&x, e, 0, 1, f64::NAN, &dx);
+        }
         let initial_cost = n.cost;
         let mut iterations = 0;
         let status = loop {
             if let Some(stop) = stop_before_step(t, &n, iterations) {
                 break stop;
             }
-            let Some(chol) = n.h.cholesky() else {
+            let Some(step) = newton_step(&n.h, &n.g) else {
                 break Status::RankDeficient;
             };
-            dx = -chol.solve(&n.g);
-            x += dx;
+            dx = step;
+            for (xk, dk) in x.iter_mut().zip(&dx) {
+                *xk += dk;
+            }
             iterations += 1;
             // A negligible step ends the solve at once (criterion 2): evaluating again
             // would only confirm it. The report's cost and gradient are then those at
@@ -42,10 +44,9 @@ impl Solver for GaussNewton {
                 break Status::StepSmall;
             }
             evaluations += 1;
-            n = match Normal::at(problem, &x) {
-                Ok(n) => n,
-                Err(e) => return failed(&x, e, iterations, evaluations, initial_cost, &dx),
-            };
+            if let Err(e) = n.accumulate(problem, &x) {
+                return failed(&x, e, iterations, evaluations, initial_cost, &dx);
+            }
         };
         report(
             &x,

@@ -29,15 +29,17 @@ impl Solver for LevenbergMarquardt {
     fn solve<P: PoseProblem>(&self, problem: &mut P, x0: &PoseVector) -> SolveReport {
         let t = &self.termination;
         let mut x = *x0;
-        let mut dx = Vector6::zeros();
+        let mut dx = [0.0; 6];
         let mut evaluations = 1;
-        let mut n = match Normal::at(problem, &x) {
-            Ok(n) => n,
-            Err(e) => return failed(&x, e, 0, 1, f64::NAN, &dx),
-        };
+        let mut n = Normal::ZERO;
+        if let Err(e) = n.accumulate(problem, &x) {
+            return failed(&x, e, 0, 1, f64::NAN, &dx);
+        }
+        // The normal equations at the trial point; swapped with `n` when accepted.
+        let mut trial = Normal::ZERO;
         let initial_cost = n.cost;
         let mut iterations = 0;
-        let max_diag = (0..6).map(|k| n.h[(k, k)]).fold(0.0_f64, f64::max);
+        let max_diag = DIAGONAL.iter().map(|&d| n.h[d]).fold(0.0_f64, f64::max);
         let mut lambda = self.initial_damping;
         let mut nu = 2.0;
         let status = loop {
@@ -45,15 +47,17 @@ impl Solver for LevenbergMarquardt {
                 break stop;
             }
             let mut a = n.h;
-            for k in 0..6 {
+            for d in DIAGONAL {
                 // Marquardt's scaling, with a floor so a zero column still damps.
-                a[(k, k)] += lambda * n.h[(k, k)].max(1e-12 * max_diag.max(f64::MIN_POSITIVE));
+                a[d] += lambda * n.h[d].max(1e-12 * max_diag.max(f64::MIN_POSITIVE));
             }
-            let Some(chol) = a.cholesky() else {
+            let Some(step) = newton_step(&a, &n.g) else {
                 break Status::RankDeficient;
             };
-            let step = -chol.solve(&n.g);
-            let trial_x = x + step;
+            let mut trial_x = x;
+            for (xk, sk) in trial_x.iter_mut().zip(&step) {
+                *xk += sk;
+            }
             iterations += 1;
             // As in Ceres' TinySolver: a negligible step ends the solve before it is
             // evaluated (criterion 2); the cost and gradient reported are those at `x`.
@@ -63,26 +67,21 @@ impl Solver for LevenbergMarquardt {
                 break Status::StepSmall;
             }
             evaluations += 1;
-            let trial = Normal::at(problem, &trial_x);
-            let accepted = match &trial {
-                Ok(m) if m.finite && m.cost <= n.cost => {
-                    // Gain ratio against the model decrease.
-                    let predicted = -(step.dot(&n.g) + 0.5 * step.dot(&(n.h * step)));
-                    let rho = if predicted > 0.0 {
-                        (n.cost - m.cost) / predicted
-                    } else {
-                        1.0
-                    };
-                    lambda *= (1.0_f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
-                    nu = 2.0;
-                    true
-                }
-                _ => false,
-            };
-            if accepted {
+            let evaluated = trial.accumulate(problem, &trial_x).is_ok();
+            if evaluated && trial.finite && trial.cost <= n.cost {
+                // Gain ratio against the model decrease.
+                let sg: f64 = step.iter().zip(&n.g).map(|(s, g)| s * g).sum();
+                let predicted = -(sg + 0.5 * n.quadratic_form(&step));
+                let rho = if predicted > 0.0 {
+                    (n.cost - trial.cost) / predicted
+                } else {
+                    1.0
+                };
+                lambda *= (1.0_f64 / 3.0).max(1.0 - (2.0 * rho - 1.0).powi(3));
+                nu = 2.0;
                 x = trial_x;
                 dx = step;
-                n = trial.expect("accepted");
+                std::mem::swap(&mut n, &mut trial);
                 if step_small(t, &dx) {
                     break Status::StepSmall;
                 }

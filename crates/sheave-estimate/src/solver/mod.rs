@@ -6,8 +6,9 @@
 //! its stated intent that unreliable residuals weigh less. sheave uses `w_i = 1/e_i^2`
 //! (docs/estimation.md).
 //!
-//! The normal equations are accumulated row by row into fixed 6x6 matrices, so the
-//! residual count is a run-time number and a solve allocates nothing.
+//! The normal equations are accumulated row by row into fixed-size arrays (the packed
+//! upper triangle of `J^T W J`, and `J^T W r`), so the residual count is a run-time
+//! number and a solve allocates nothing (docs/estimation.md, "Real-time design").
 
 mod gauss_newton;
 mod levenberg_marquardt;
@@ -16,7 +17,7 @@ pub use gauss_newton::GaussNewton;
 pub use levenberg_marquardt::LevenbergMarquardt;
 
 use crate::channel::EvalError;
-use nalgebra::{Matrix6, Vector6};
+use nalgebra::Matrix6;
 use serde::{Deserialize, Serialize};
 use sheave_model::{GeometryError, PoseVector, wrap_angle};
 
@@ -213,75 +214,197 @@ impl Solver for AnySolver {
     }
 }
 
-/// The normal equations at one pose: `H = J^T W J`, `g = J^T W r`, `f = r^T W r / 2`.
+/// Runs `$body` with `$i` bound to 0, 1, ..., 5 in turn: every index below is then a
+/// constant, so the 6x6 loops compile to straight-line code without bounds checks.
+macro_rules! unroll6 {
+    ($i:ident => $body:block) => {{
+        {
+            let $i: usize = 0;
+            $body
+        }
+        {
+            let $i: usize = 1;
+            $body
+        }
+        {
+            let $i: usize = 2;
+            $body
+        }
+        {
+            let $i: usize = 3;
+            $body
+        }
+        {
+            let $i: usize = 4;
+            $body
+        }
+        {
+            let $i: usize = 5;
+            $body
+        }
+    }};
+}
+
+/// Index of `H[(a, b)]`, `a <= b`, in the upper triangle packed row by row.
+const fn packed(a: usize, b: usize) -> usize {
+    6 * a - a * (a + 1) / 2 + b
+}
+
+/// The 6 diagonal positions in the packed upper triangle.
+const DIAGONAL: [usize; 6] = [
+    packed(0, 0),
+    packed(1, 1),
+    packed(2, 2),
+    packed(3, 3),
+    packed(4, 4),
+    packed(5, 5),
+];
+
+/// The normal equations at one pose: `H = J^T W J` (its upper triangle packed row by
+/// row, 21 entries), `g = J^T W r`, `f = r^T W r / 2`. Plain arrays filled in place:
+/// a solve keeps one (Gauss-Newton) or two (Levenberg-Marquardt) on its stack.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Normal {
-    pub h: Matrix6<f64>,
-    pub g: Vector6<f64>,
+    pub h: [f64; 21],
+    pub g: [f64; 6],
     pub cost: f64,
     pub within_tolerance: bool,
     pub finite: bool,
 }
 
 impl Normal {
-    /// Accumulates the problem at `x`; `Err` on an undefined geometry.
-    pub(crate) fn at<P: PoseProblem>(problem: &mut P, x: &PoseVector) -> Result<Normal, EvalError> {
-        // Plain arrays: the upper triangle of H packed row by row (21 entries), g, cost.
-        let mut hu = [0.0_f64; 21];
-        let mut g = [0.0_f64; 6];
-        let mut cost = 0.0;
-        let mut within_tolerance = true;
+    pub(crate) const ZERO: Normal = Normal {
+        h: [0.0; 21],
+        g: [0.0; 6],
+        cost: 0.0,
+        within_tolerance: true,
+        finite: true,
+    };
+
+    /// Accumulates the problem at `x` into `self`; `Err` on an undefined geometry.
+    // Index loops on purpose: with `unroll6!` every index is a constant.
+    #[allow(clippy::needless_range_loop)]
+    #[inline]
+    pub(crate) fn accumulate<P: PoseProblem>(
+        &mut self,
+        problem: &mut P,
+        x: &PoseVector,
+    ) -> Result<(), EvalError> {
+        *self = Normal::ZERO;
+        let n = &mut *self;
         problem.evaluate(x, |r: Residual| {
             let j = &r.row;
-            let mut wj = [0.0; 6];
-            for a in 0..6 {
-                wj[a] = r.weight * j[a];
-            }
-            let mut k = 0;
-            for a in 0..6 {
-                for jb in &j[a..] {
-                    hu[k] += wj[a] * jb;
-                    k += 1;
+            let wj: [f64; 6] = std::array::from_fn(|a| r.weight * j[a]);
+            unroll6!(a => {
+                for b in a..6 {
+                    n.h[packed(a, b)] += wj[a] * j[b];
                 }
-                g[a] += wj[a] * r.value;
-            }
-            cost += 0.5 * r.weight * r.value * r.value;
-            within_tolerance &= r.value.abs() <= r.tolerance;
+                n.g[a] += wj[a] * r.value;
+            });
+            n.cost += 0.5 * r.weight * r.value * r.value;
+            n.within_tolerance &= r.value.abs() <= r.tolerance;
         })?;
-        let mut h = Matrix6::zeros();
-        let mut k = 0;
-        for a in 0..6 {
-            for b in a..6 {
-                h[(a, b)] = hu[k];
-                h[(b, a)] = hu[k];
-                k += 1;
-            }
-        }
-        let finite = cost.is_finite() && g.iter().chain(hu.iter()).all(|v| v.is_finite());
-        Ok(Normal {
-            h,
-            g: Vector6::from(g),
-            cost,
-            within_tolerance,
-            finite,
-        })
+        // `v * 0` is 0 for a finite `v` and NaN otherwise, so one sum tests all 28.
+        let zero = self
+            .h
+            .iter()
+            .chain(&self.g)
+            .fold(self.cost * 0.0, |acc, v| acc + v * 0.0);
+        self.finite = zero == 0.0;
+        Ok(())
+    }
+
+    /// `H` as a full matrix.
+    pub(crate) fn matrix(&self) -> Matrix6<f64> {
+        Matrix6::from_fn(|a, b| self.h[packed(a.min(b), a.max(b))])
     }
 
     pub(crate) fn gradient_norms(&self) -> (f64, f64) {
+        let g = &self.g;
         (
-            self.g.fixed_rows::<3>(0).norm(),
-            self.g.fixed_rows::<3>(3).norm(),
+            (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt(),
+            (g[3] * g[3] + g[4] * g[4] + g[5] * g[5]).sqrt(),
         )
+    }
+
+    /// `s . H s` for the packed symmetric `H`.
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn quadratic_form(&self, s: &[f64; 6]) -> f64 {
+        let mut q = 0.0;
+        unroll6!(a => {
+            let mut row = 0.5 * self.h[packed(a, a)] * s[a];
+            for b in a + 1..6 {
+                row += self.h[packed(a, b)] * s[b];
+            }
+            q += 2.0 * s[a] * row;
+        });
+        q
     }
 }
 
-pub(crate) fn step_norms(dx: &Vector6<f64>) -> (f64, f64) {
-    (dx.fixed_rows::<3>(0).norm(), dx.fixed_rows::<3>(3).norm())
+/// The step `-H^-1 g` by Cholesky factorisation of the packed symmetric `h`; `None`
+/// when a pivot is not positive (`h` is not positive definite, or not finite), the
+/// criterion of nalgebra's `Cholesky::new`.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+pub(crate) fn newton_step(h: &[f64; 21], g: &[f64; 6]) -> Option<[f64; 6]> {
+    // l[i][k], k <= i: the lower factor, with 1/l[j][j] kept in inv[j].
+    let mut l = [[0.0_f64; 6]; 6];
+    let mut inv = [0.0_f64; 6];
+    let mut pivots_positive = true;
+    unroll6!(jc => {
+        let mut d = h[packed(jc, jc)];
+        for k in 0..jc {
+            d -= l[jc][k] * l[jc][k];
+        }
+        pivots_positive &= d > 0.0;
+        let ljj = d.sqrt();
+        inv[jc] = 1.0 / ljj;
+        l[jc][jc] = ljj;
+        for i in jc + 1..6 {
+            let mut v = h[packed(jc, i)];
+            for k in 0..jc {
+                v -= l[i][k] * l[jc][k];
+            }
+            l[i][jc] = v * inv[jc];
+        }
+    });
+    // One test at the end: a non-positive pivot makes every later value NaN or
+    // meaningless, and the step is discarded.
+    if !pivots_positive {
+        return None;
+    }
+    // L y = g, then L^T z = y; the step is -z.
+    let mut y = [0.0_f64; 6];
+    unroll6!(i => {
+        let mut v = g[i];
+        for k in 0..i {
+            v -= l[i][k] * y[k];
+        }
+        y[i] = v * inv[i];
+    });
+    unroll6!(ir => {
+        let i = 5 - ir;
+        let mut v = y[i];
+        for k in i + 1..6 {
+            v -= l[k][i] * y[k];
+        }
+        y[i] = v * inv[i];
+    });
+    Some(y.map(|v| -v))
+}
+
+pub(crate) fn step_norms(dx: &[f64; 6]) -> (f64, f64) {
+    (
+        (dx[0] * dx[0] + dx[1] * dx[1] + dx[2] * dx[2]).sqrt(),
+        (dx[3] * dx[3] + dx[4] * dx[4] + dx[5] * dx[5]).sqrt(),
+    )
 }
 
 /// The criteria checked at every iterate before a step is taken, in the paper's order
 /// of precedence: non-finite values, residuals within tolerance (criterion 4, also at
 /// the start), small gradient (3), iteration limit (1).
+#[inline]
 pub(crate) fn stop_before_step(t: &Termination, n: &Normal, iterations: u32) -> Option<Status> {
     if !n.finite {
         Some(Status::NonFinite)
@@ -296,14 +419,26 @@ pub(crate) fn stop_before_step(t: &Termination, n: &Normal, iterations: u32) -> 
     }
 }
 
+#[inline]
 pub(crate) fn gradient_small(t: &Termination, n: &Normal) -> bool {
-    let (gp, go) = n.gradient_norms();
-    matches!((t.gradient_position, t.gradient_orientation), (Some(a), Some(b)) if gp <= a && go <= b)
+    match (t.gradient_position, t.gradient_orientation) {
+        (Some(a), Some(b)) => {
+            let (gp, go) = n.gradient_norms();
+            gp <= a && go <= b
+        }
+        _ => false,
+    }
 }
 
-pub(crate) fn step_small(t: &Termination, dx: &Vector6<f64>) -> bool {
-    let (sp, so) = step_norms(dx);
-    matches!((t.step_position, t.step_orientation), (Some(a), Some(b)) if sp <= a && so <= b)
+#[inline]
+pub(crate) fn step_small(t: &Termination, dx: &[f64; 6]) -> bool {
+    match (t.step_position, t.step_orientation) {
+        (Some(a), Some(b)) => {
+            let (sp, so) = step_norms(dx);
+            sp <= a && so <= b
+        }
+        _ => false,
+    }
 }
 
 /// Wraps the angles of a pose vector to (-pi, pi].
@@ -341,7 +476,7 @@ pub(crate) fn report(
     evaluations: u32,
     initial_cost: f64,
     last: Option<&Normal>,
-    last_step: &Vector6<f64>,
+    last_step: &[f64; 6],
     want_covariance: bool,
 ) -> SolveReport {
     let (gp, go) = last
@@ -350,7 +485,7 @@ pub(crate) fn report(
     let (sp, so) = step_norms(last_step);
     let (cov, rank) = match (want_covariance, last) {
         (true, Some(n)) if n.finite => {
-            let (c, r) = covariance(&n.h);
+            let (c, r) = covariance(&n.matrix());
             (c, Some(r))
         }
         _ => (None, None),
@@ -379,7 +514,7 @@ pub(crate) fn failed(
     iterations: u32,
     evaluations: u32,
     initial_cost: f64,
-    last_step: &Vector6<f64>,
+    last_step: &[f64; 6],
 ) -> SolveReport {
     let (status, geometry_error) = match err {
         EvalError::Geometry(g) => (Status::GeometryUndefined, Some(g)),
