@@ -49,19 +49,21 @@ impl PoseProblem for SampleProblem<'_> {
         mut sink: F,
     ) -> Result<(), EvalError> {
         let mut ctx = crate::channel::EvalContext::new(self.robot, x, self.cache);
-        for (k, c) in self.compiled.iter().enumerate() {
+        // Zipped, so the loop indexes nothing: no bounds checks per residual.
+        let data = self.z.iter().zip(self.w).zip(self.tol);
+        for (k, (c, ((z, w), tol))) in self.compiled.iter().zip(data).enumerate() {
             let (h, row) = match c.builtin {
                 Some(b) => b.predict(&mut ctx)?,
                 None => self.set.specs[k].channel.predict(&mut ctx)?,
             };
-            let mut r = h - self.z[k];
+            let mut r = h - z;
             if c.kind == ResidualKind::Angle {
                 r = wrap_angle(r);
             }
             sink(Residual {
                 value: r,
-                weight: self.w[k],
-                tolerance: self.tol[k],
+                weight: *w,
+                tolerance: *tol,
                 row,
             });
         }

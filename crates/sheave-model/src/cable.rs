@@ -172,8 +172,17 @@ impl SwivelPulley {
         if gap <= 0.0 {
             return Err(GeometryError::InsidePulley { cable, gap });
         }
-        let sigma = rj.atan2(ri);
-        // Four divisions in all: 1/s, q, 1/(1 + q^2) and 1/|a - b|, each reused.
+        // sigma = atan2(rj, ri) by its half-angle tangent tan(sigma/2) = rj/(s + ri) =
+        // (s - ri)/rj, the form free of cancellation on each side: one atan and one
+        // division cost less than atan2, and agree with it to a few ulps.
+        let half = if ri >= 0.0 {
+            rj / (s + ri)
+        } else {
+            (s - ri) / rj
+        };
+        let sigma = 2.0 * half.atan();
+        // With the one above, five divisions in all: 1/s, q, 1/(1 + q^2) and 1/|a - b|,
+        // each reused.
         let inv_s = 1.0 / s;
         let (sin_s, cos_s) = (rj * inv_s, ri * inv_s);
         let u = self.i * cos_s + self.j * sin_s;
@@ -284,6 +293,30 @@ mod tests {
         // B is on the pulley circle and the cable is tangent there.
         assert!(((st.exit_point - st.center).norm() - p.r).abs() < 1e-12);
         assert!((st.exit_point - st.center).dot(&st.direction).abs() < 1e-12);
+    }
+
+    #[test]
+    fn swivel_angle_agrees_with_atan2_all_round() {
+        let p = oracle_pulley();
+        for k in 0..=720 {
+            let t = -std::f64::consts::PI + k as f64 * std::f64::consts::PI / 360.0;
+            for rad in [0.05, 0.7, 3.0] {
+                let a = Vector3::new(rad * t.cos(), rad * t.sin(), -0.4);
+                let st = p.evaluate(&a, 1).unwrap();
+                let want = super::super::wrap_angle(a.y.atan2(a.x));
+                let got = st.swivel_angle.unwrap();
+                assert!(
+                    super::super::wrap_angle(got - want).abs() < 1e-14,
+                    "t = {t}: {got} vs {want}"
+                );
+                assert!(got > -PI && got <= PI);
+            }
+        }
+        // Exactly on the negative i axis, either sign of zero: pi.
+        for y in [0.0, -0.0] {
+            let st = p.evaluate(&Vector3::new(-0.5, y, -0.4), 1).unwrap();
+            assert_eq!(st.swivel_angle, Some(PI));
+        }
     }
 
     #[test]

@@ -184,10 +184,17 @@ impl PoseFrame {
     /// point whose rotated offset is `offset = R a'`: `[g, (w_k x offset) . g]`.
     #[inline]
     pub fn point_gradient_row(&self, g: &Vector3<f64>, offset: &Vector3<f64>) -> [f64; 6] {
-        // (w x o) . g = w . (o x g)
+        // (w x o) . g = w . (o x g); w_pitch has no z component and w_yaw is e_z.
         let og = offset.cross(g);
-        let ang = self.rate_axes.transpose() * og;
-        [g.x, g.y, g.z, ang.x, ang.y, ang.z]
+        let w = &self.rate_axes;
+        [
+            g.x,
+            g.y,
+            g.z,
+            w[(0, 0)] * og.x + w[(1, 0)] * og.y + w[(2, 0)] * og.z,
+            w[(0, 1)] * og.x + w[(1, 1)] * og.y,
+            og.z,
+        ]
     }
 }
 

@@ -290,17 +290,31 @@ impl Normal {
         problem: &mut P,
         x: &PoseVector,
     ) -> Result<(), EvalError> {
-        *self = Normal::ZERO;
+        self.h = [0.0; 21];
+        self.g = [0.0; 6];
+        self.cost = 0.0;
+        self.within_tolerance = true;
         let n = &mut *self;
         problem.evaluate(x, |r: Residual| {
             let j = &r.row;
             let wj: [f64; 6] = std::array::from_fn(|a| r.weight * j[a]);
-            unroll6!(a => {
-                for b in a..6 {
-                    n.h[packed(a, b)] += wj[a] * j[b];
+            if j[0] == 0.0 && j[1] == 0.0 && j[2] == 0.0 {
+                // An orientation-only row (an AHRS angle) adds to the orientation
+                // block alone: 9 entries instead of 27.
+                for a in 3..6 {
+                    for b in a..6 {
+                        n.h[packed(a, b)] += wj[a] * j[b];
+                    }
+                    n.g[a] += wj[a] * r.value;
                 }
-                n.g[a] += wj[a] * r.value;
-            });
+            } else {
+                unroll6!(a => {
+                    for b in a..6 {
+                        n.h[packed(a, b)] += wj[a] * j[b];
+                    }
+                    n.g[a] += wj[a] * r.value;
+                });
+            }
             n.cost += 0.5 * r.weight * r.value * r.value;
             n.within_tolerance &= r.value.abs() <= r.tolerance;
         })?;
