@@ -3,7 +3,8 @@
 //! IRMA4U problem (4 cable lengths, 4 swivel angles, 3 AHRS angles), Gauss-Newton on
 //! IPAnema 3's 8 cable lengths, and the `levenberg-marquardt` crate (0.15) on the
 //! identical weighted residuals `sqrt(w_i) r_i` and Jacobian rows `sqrt(w_i) J_i` of
-//! the IRMA4U problem.
+//! both problems. `--count WORKLOAD` replaces the timing by untimed passes for an
+//! instruction count under callgrind (docs/estimation.md, "Performance").
 //!
 //! Fairness (what is equal for every solver):
 //! - the samples: random valid poses around the robot's home pose, measurements by
@@ -773,11 +774,23 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         &peer_lm.outcomes,
     );
     let (cfg_lm, cfg_gn) = (peer_config(peer_lm.tol), peer_config(peer_gn.tol));
+    // IPAnema 3 likewise: the peer matched to sheave GN on its 8 cable lengths.
+    let mut cache_ipa: Vec<Cache> = vec![None; ipa.robot.cable_count()];
+    let peer_ipa = calibrate(&ipa, &f_ipa, &mut cache_ipa);
+    let m_ipa = ipa.channels.len();
+    let sizes_ipa = if m_ipa == 8 { "U8 x U6" } else { "Dyn x U6" };
+    let mut f_peer_ipa = figures(
+        &format!("ipanema3 peer LM ({sizes_ipa}) ~GN"),
+        &ipa.samples,
+        &peer_ipa.outcomes,
+    );
+    let cfg_ipa = peer_config(peer_ipa.tol);
 
     // Timed passes.
     let mut cache_gn = cache.clone();
     let mut cache_dyn = cache.clone();
     let mut cache_eval = cache.clone();
+    let mut cache_ipa_eval = cache_ipa.clone();
     let (irma_r, ipa_r) = (&irma, &ipa);
     let mut runners: Vec<Runner<'_>> = vec![
         sheave_runner(&gn, &mut ws_gn, &irma_r.samples),
@@ -787,6 +800,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         peer_runner(cfg_gn, irma_r, &mut cache_gn, static_sizes),
         peer_runner(cfg_lm, irma_r, &mut cache_dyn, false),
         eval_runner(irma_r, &mut cache_eval),
+        peer_runner(cfg_ipa, ipa_r, &mut cache_ipa, true),
+        eval_runner(ipa_r, &mut cache_ipa_eval),
     ];
     let load_before = load_average();
     let wall = Instant::now();
@@ -808,6 +823,11 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let mut f_eval = Figures::default();
     set_times(&mut f_eval, &mut times[6]);
     let eval_ns = f_eval.median_ns;
+    set_times(&mut f_peer_ipa, &mut times[7]);
+    let mut f_eval_ipa = Figures::default();
+    set_times(&mut f_eval_ipa, &mut times[8]);
+    let eval_ipa_ns = f_eval_ipa.median_ns;
+    let speedup_ipa = f_peer_ipa.median_ns / f_ipa.median_ns;
 
     let speedup = f_peer.median_ns / f_lm.median_ns;
     let speedup_gn = f_peer_gn.median_ns / f_gn.median_ns;
@@ -843,6 +863,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             "peer_lm_gn_matched_ns": f_peer_gn.median_ns,
             "peer_lm_dyn_ns": f_peer_dyn.median_ns,
             "irma4u_eval_ns": eval_ns,
+            "ipanema3_eval_ns": eval_ipa_ns,
+            "peer_ipanema3_gn_matched_ns": f_peer_ipa.median_ns,
+            "speedup_ipanema3_gn_vs_peer": speedup_ipa,
+            "irma4u_gn_overhead_ns_per_eval": f_gn.median_ns / f_gn.evals_mean - eval_ns,
+            "irma4u_lm_overhead_ns_per_eval": f_lm.median_ns / f_lm.evals_mean - eval_ns,
+            "ipanema3_gn_overhead_ns_per_eval": f_ipa.median_ns / f_ipa.evals_mean - eval_ipa_ns,
             "speedup_vs_peer": speedup,
             "speedup_gn_vs_peer": speedup_gn,
             "speedup_gn_vs_paper": PAPER_MS * 1e6 / f_gn.median_ns,
@@ -868,11 +894,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         v["solvers"] = json!({
             "irma4u_gn": acc(&f_gn), "irma4u_lm": acc(&f_lm), "ipanema3_gn": acc(&f_ipa),
             "peer_lm": acc(&f_peer), "peer_lm_gn_matched": acc(&f_peer_gn),
-            "peer_lm_dyn": acc(&f_peer_dyn),
+            "peer_lm_dyn": acc(&f_peer_dyn), "peer_ipanema3_gn_matched": acc(&f_peer_ipa),
         });
         v["peer"] = json!({
             "crate": "levenberg-marquardt 0.15", "sizes": sizes,
             "matched_to_lm": cal(&peer_lm), "matched_to_gn": cal(&peer_gn),
+            "ipanema3_sizes": sizes_ipa, "ipanema3_matched_to_gn": cal(&peer_ipa),
         });
         v["residual_cost_max_rel_diff"] = json!(resid_rel);
         v["setup"] = json!({
@@ -917,7 +944,15 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "ori err",
         "to opt m"
     );
-    let rows = [&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn, &f_peer_dyn];
+    let rows = [
+        &f_gn,
+        &f_lm,
+        &f_ipa,
+        &f_peer,
+        &f_peer_gn,
+        &f_peer_dyn,
+        &f_peer_ipa,
+    ];
     for f in rows {
         println!(
             "{:<32} {:>9.0} {:>8.0} {:>8.0} {:>5.2} {:>5.2} {:>5.1}% {:>9.2e} {:>9.2e} {:>9.2e}",
@@ -938,7 +973,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
          iter: steps for sheave, Jacobian evaluations for the peer; evals: residual evaluations;\n \
          ~LM / ~GN: the peer's tolerance matched to sheave LM's / GN's accuracy)"
     );
-    for f in [&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn] {
+    for f in [&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn, &f_peer_ipa] {
         let st: Vec<String> = f.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("  {} stopped by: {}", f.label.trim(), st.join(", "));
     }
@@ -948,6 +983,11 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         if speed_met { "met" } else { "MISSED" }
     );
     println!("GN ratio (peer LM ~GN / sheave GN): {speedup_gn:.2}x");
+    println!(
+        "IPAnema 3 GN ratio (peer LM ~GN / sheave GN): {speedup_ipa:.2}x; one evaluation of its {m_ipa} residuals and rows: {eval_ipa_ns:.0} ns, per evaluation beyond it: sheave GN {:.0} ns, peer {:.0} ns",
+        f_ipa.median_ns / f_ipa.evals_mean - eval_ipa_ns,
+        f_peer_ipa.median_ns / f_peer_ipa.evals_mean - eval_ipa_ns
+    );
     println!(
         "one evaluation of the 11 residuals and Jacobian rows (shared by sheave and the peer): {eval_ns:.0} ns;\n  \
          per evaluation beyond it: sheave GN {:.0} ns, sheave LM {:.0} ns, peer {:.0} ns",
@@ -961,7 +1001,11 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         if gn_met { "met" } else { "MISSED" },
         PAPER_MS * 1e6 / f_gn.median_ns
     );
-    for (what, c) in [("~LM", &peer_lm), ("~GN", &peer_gn)] {
+    for (what, c) in [
+        ("~LM", &peer_lm),
+        ("~GN", &peer_gn),
+        ("IPAnema 3 ~GN", &peer_ipa),
+    ] {
         println!(
             "peer {what}: ftol = xtol = {:e}, gtol = 0: the loosest of 1e-1..1e-14 with mean distance to the optimum <= {PEER_SLACK} x ({:.1e} m, {:.1e} rad){}",
             c.tol,
@@ -1037,8 +1081,8 @@ pub fn sheave_runner<'a>(
     })
 }
 
-/// A timed peer solver over `p`'s samples, with `U11 x U6` matrices when `fixed`
-/// (11 residuals), else `Dyn x U6`.
+/// A timed peer solver over `p`'s samples, with fixed-size matrices (`U11 x U6` or
+/// `U8 x U6`) when `fixed` and the residual count is 11 or 8, else `Dyn x U6`.
 pub fn peer_runner<'a>(
     cfg: PeerLm<f64>,
     p: &'a Problem,
@@ -1050,8 +1094,10 @@ pub fn peer_runner<'a>(
         let s = &p.samples[i];
         let t = Instant::now();
         for _ in 0..BATCH {
-            if fixed {
+            if fixed && m == 11 {
                 black_box(peer_solve(&cfg, p, s, cache, Const::<11>));
+            } else if fixed && m == 8 {
+                black_box(peer_solve(&cfg, p, s, cache, Const::<8>));
             } else {
                 black_box(peer_solve(&cfg, p, s, cache, Dyn(m)));
             }

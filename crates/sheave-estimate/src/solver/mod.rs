@@ -356,54 +356,57 @@ impl Normal {
     }
 }
 
-/// The step `-H^-1 g` by Cholesky factorisation of the packed symmetric `h`; `None`
-/// when a pivot is not positive (`h` is not positive definite, or not finite), the
-/// criterion of nalgebra's `Cholesky::new`.
+/// The step `-H^-1 g` by the factorisation `H = L D L^T` (`L` unit lower triangular)
+/// of the packed symmetric `h`; `None` when a pivot `D_jj` is not positive (`h` is not
+/// positive definite, or not finite): the criterion of nalgebra's `Cholesky::new`,
+/// whose squared diagonal these pivots are. Unlike Cholesky it takes no square root,
+/// and the only division of each column is the one its successors wait for: the
+/// factorisation lies on the solve's critical path (docs/estimation.md, "Performance").
 #[allow(clippy::needless_range_loop)]
 #[inline]
 pub(crate) fn newton_step(h: &[f64; 21], g: &[f64; 6]) -> Option<[f64; 6]> {
-    // l[i][k], k <= i: the lower factor, with 1/l[j][j] kept in inv[j].
+    // l[i][k] = L_ik and ld[i][k] = L_ik D_kk, k < i; inv[j] = 1 / D_jj.
     let mut l = [[0.0_f64; 6]; 6];
+    let mut ld = [[0.0_f64; 6]; 6];
     let mut inv = [0.0_f64; 6];
     let mut pivots_positive = true;
     unroll6!(jc => {
         let mut d = h[packed(jc, jc)];
         for k in 0..jc {
-            d -= l[jc][k] * l[jc][k];
+            d -= l[jc][k] * ld[jc][k];
         }
         pivots_positive &= d > 0.0;
-        let ljj = d.sqrt();
-        inv[jc] = 1.0 / ljj;
-        l[jc][jc] = ljj;
+        inv[jc] = 1.0 / d;
         for i in jc + 1..6 {
             let mut v = h[packed(jc, i)];
             for k in 0..jc {
-                v -= l[i][k] * l[jc][k];
+                v -= l[i][k] * ld[jc][k];
             }
+            ld[i][jc] = v;
             l[i][jc] = v * inv[jc];
         }
     });
-    // One test at the end: a non-positive pivot makes every later value NaN or
-    // meaningless, and the step is discarded.
+    // One test at the end: a non-positive pivot makes every later value meaningless,
+    // and the step is discarded.
     if !pivots_positive {
         return None;
     }
-    // L y = g, then L^T z = y; the step is -z.
+    // L y = g, then D L^T z = y; the step is -z.
     let mut y = [0.0_f64; 6];
     unroll6!(i => {
         let mut v = g[i];
         for k in 0..i {
             v -= l[i][k] * y[k];
         }
-        y[i] = v * inv[i];
+        y[i] = v;
     });
     unroll6!(ir => {
         let i = 5 - ir;
-        let mut v = y[i];
+        let mut v = y[i] * inv[i];
         for k in i + 1..6 {
             v -= l[k][i] * y[k];
         }
-        y[i] = v * inv[i];
+        y[i] = v;
     });
     Some(y.map(|v| -v))
 }
