@@ -31,25 +31,28 @@ impl Solver for LevenbergMarquardt {
         let mut x = *x0;
         let mut dx = [0.0; 6];
         let mut evaluations = 1;
-        let mut n = Normal::ZERO;
+        // The normal equations at `x` and at the trial point: two buffers, whose
+        // references swap when a step is accepted.
+        let [mut n, mut trial] = [Normal::ZERO; 2];
+        let (mut n, mut trial) = (&mut n, &mut trial);
         if let Err(e) = n.accumulate(problem, &x) {
             return failed(&x, e, 0, 1, f64::NAN, &dx);
         }
-        // The normal equations at the trial point; swapped with `n` when accepted.
-        let mut trial = Normal::ZERO;
         let initial_cost = n.cost;
         let mut iterations = 0;
         let max_diag = DIAGONAL.iter().map(|&d| n.h[d]).fold(0.0_f64, f64::max);
         let mut lambda = self.initial_damping;
         let mut nu = 2.0;
         let status = loop {
-            if let Some(stop) = stop_before_step(t, &n, iterations) {
+            if let Some(stop) = stop_before_step(t, n, iterations) {
                 break stop;
             }
             let mut a = n.h;
-            for d in DIAGONAL {
+            let mut damping = [0.0; 6];
+            for (k, d) in DIAGONAL.into_iter().enumerate() {
                 // Marquardt's scaling, with a floor so a zero column still damps.
-                a[d] += lambda * n.h[d].max(1e-12 * max_diag.max(f64::MIN_POSITIVE));
+                damping[k] = lambda * n.h[d].max(1e-12 * max_diag.max(f64::MIN_POSITIVE));
+                a[d] += damping[k];
             }
             let Some(step) = newton_step(&a, &n.g) else {
                 break Status::RankDeficient;
@@ -69,9 +72,14 @@ impl Solver for LevenbergMarquardt {
             evaluations += 1;
             let evaluated = trial.accumulate(problem, &trial_x).is_ok();
             if evaluated && trial.finite && trial.cost <= n.cost {
-                // Gain ratio against the model decrease.
-                let sg: f64 = step.iter().zip(&n.g).map(|(s, g)| s * g).sum();
-                let predicted = -(sg + 0.5 * n.quadratic_form(&step));
+                // Gain ratio against the model decrease -(s.g + s.H s / 2). The damped
+                // system (H + damping) s = -g gives s.H s = -s.g - s.damping s, so the
+                // decrease is (s.damping s - s.g) / 2: 12 products instead of 42.
+                let mut sds_sg = 0.0;
+                for k in 0..6 {
+                    sds_sg += step[k] * (damping[k] * step[k] - n.g[k]);
+                }
+                let predicted = 0.5 * sds_sg;
                 let rho = if predicted > 0.0 {
                     (n.cost - trial.cost) / predicted
                 } else {
@@ -100,7 +108,7 @@ impl Solver for LevenbergMarquardt {
             iterations,
             evaluations,
             initial_cost,
-            Some(&n),
+            Some(n),
             &dx,
             self.covariance,
         )

@@ -340,20 +340,6 @@ impl Normal {
             (g[3] * g[3] + g[4] * g[4] + g[5] * g[5]).sqrt(),
         )
     }
-
-    /// `s . H s` for the packed symmetric `H`.
-    #[allow(clippy::needless_range_loop)]
-    pub(crate) fn quadratic_form(&self, s: &[f64; 6]) -> f64 {
-        let mut q = 0.0;
-        unroll6!(a => {
-            let mut row = 0.5 * self.h[packed(a, a)] * s[a];
-            for b in a + 1..6 {
-                row += self.h[packed(a, b)] * s[b];
-            }
-            q += 2.0 * s[a] * row;
-        });
-        q
-    }
 }
 
 /// The step `-H^-1 g` by the factorisation `H = L D L^T` (`L` unit lower triangular)
