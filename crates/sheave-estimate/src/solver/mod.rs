@@ -536,3 +536,115 @@ pub(crate) fn failed(
     r.geometry_error = geometry_error;
     r
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector6;
+
+    fn packed_of(m: &Matrix6<f64>) -> [f64; 21] {
+        let mut h = [0.0; 21];
+        for a in 0..6 {
+            for b in a..6 {
+                h[packed(a, b)] = m[(a, b)];
+            }
+        }
+        h
+    }
+
+    #[test]
+    fn newton_step_agrees_with_nalgebra_cholesky() {
+        // Badly scaled positive definite matrices, as J^T W J is (m and rad columns).
+        for seed in 0..50_u32 {
+            // sin of a non-linear index: full rank (sin of a linear one has rank 2).
+            let f = |a: usize, b: usize| {
+                ((seed as f64 + 1.3) * (a * a * 13 + b * b * b * 7 + a * b * 5 + 1) as f64).sin()
+            };
+            let j = nalgebra::SMatrix::<f64, 11, 6>::from_fn(|r, c| {
+                f(r, c) * [1e3, 1e3, 1e3, 1.0, 1.0, 1e-2][c]
+            });
+            let m = j.transpose() * j;
+            let g = Vector6::from_fn(|a, _| f(a, 9));
+            let want = -m.cholesky().expect("positive definite").solve(&g);
+            let got = newton_step(&packed_of(&m), &[g[0], g[1], g[2], g[3], g[4], g[5]])
+                .expect("positive definite");
+            for k in 0..6 {
+                assert!(
+                    (got[k] - want[k]).abs() <= 1e-9 * want.amax(),
+                    "seed {seed}: {got:?} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn newton_step_refuses_what_cholesky_refuses() {
+        let mut m = Matrix6::<f64>::identity();
+        m[(4, 4)] = 0.0;
+        assert!(newton_step(&packed_of(&m), &[1.0; 6]).is_none());
+        m[(4, 4)] = -1.0;
+        assert!(newton_step(&packed_of(&m), &[1.0; 6]).is_none());
+        m[(4, 4)] = f64::NAN;
+        assert!(newton_step(&packed_of(&m), &[1.0; 6]).is_none());
+        // Rank 5: the last pivot cancels to zero, for nalgebra too.
+        let mut r5 = Matrix6::<f64>::identity();
+        r5[(4, 5)] = 1.0;
+        r5[(5, 4)] = 1.0;
+        assert!(r5.cholesky().is_none());
+        assert!(newton_step(&packed_of(&r5), &[1.0; 6]).is_none());
+    }
+
+    #[test]
+    fn orientation_only_rows_accumulate_like_full_rows() {
+        struct Rows(Vec<Residual>);
+        impl PoseProblem for Rows {
+            fn evaluate<F: FnMut(Residual)>(
+                &mut self,
+                _x: &PoseVector,
+                mut sink: F,
+            ) -> Result<(), EvalError> {
+                self.0.iter().for_each(|r| sink(*r));
+                Ok(())
+            }
+        }
+        let rows = vec![
+            Residual {
+                value: 0.3,
+                weight: 2.0,
+                tolerance: 1.0,
+                row: [1.0, -2.0, 0.5, 0.1, 0.2, -0.3],
+            },
+            Residual {
+                value: -0.1,
+                weight: 5.0,
+                tolerance: 1.0,
+                row: [0.0, 0.0, 0.0, 1.0, 0.0, 0.0],
+            },
+            Residual {
+                value: 0.2,
+                weight: 3.0,
+                tolerance: 0.1,
+                row: [0.0, 0.0, 0.0, 0.0, 0.4, 1.0],
+            },
+        ];
+        let mut n = Normal::ZERO;
+        n.accumulate(&mut Rows(rows.clone()), &PoseVector::zeros())
+            .unwrap();
+        let (mut h, mut g, mut cost) = (Matrix6::zeros(), Vector6::zeros(), 0.0);
+        for r in &rows {
+            let j = Vector6::from_row_slice(&r.row);
+            h += r.weight * j * j.transpose();
+            g += r.weight * r.value * j;
+            cost += 0.5 * r.weight * r.value * r.value;
+        }
+        assert!((n.matrix() - h).amax() < 1e-15);
+        assert!((Vector6::from(n.g) - g).amax() < 1e-15);
+        assert!((n.cost - cost).abs() < 1e-15);
+        assert!(n.finite && !n.within_tolerance);
+        // A non-finite entry anywhere is caught.
+        let mut bad = rows;
+        bad[1].row[5] = f64::INFINITY;
+        n.accumulate(&mut Rows(bad), &PoseVector::zeros()).unwrap();
+        assert!(!n.finite);
+    }
+}
