@@ -95,10 +95,15 @@ pub const BATCH: u32 = 4;
 pub const START_OFFSET: (f64, f64) = (0.01, 0.5 * std::f64::consts::PI / 180.0);
 /// The tension-aware paper's mean time per solve (ms), for the ratio in the report.
 pub const PAPER_MS: f64 = 3.6;
-/// Target: median IRMA4U Gauss-Newton solve (ns).
-pub const TARGET_GN_NS: f64 = 3000.0;
-/// Target: peer LM time over sheave LM time.
-pub const TARGET_SPEEDUP: f64 = 2.5;
+/// Target (docs/estimation.md, "Performance"): median IRMA4U Gauss-Newton solve (ns),
+/// on a quiet machine.
+pub const TARGET_GN_NS: f64 = 1000.0;
+/// Target: peer time over sheave time at matched accuracy (LM, GN, IPAnema 3 GN).
+pub const TARGET_SPEEDUP: f64 = 3.0;
+/// Target: one evaluation of IRMA4U's 11 residuals and rows (ns).
+pub const TARGET_EVAL_NS: f64 = 250.0;
+/// Target: sheave's time per evaluation beyond the shared evaluation (ns).
+pub const TARGET_OVERHEAD_NS: f64 = 150.0;
 /// "Comparable accuracy": the peer's mean distance to the optimum may exceed the sheave
 /// solver's by this factor (both are far below the noise-level error against the truth).
 pub const PEER_SLACK: f64 = 2.0;
@@ -889,6 +894,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         });
         v["targets"] = json!({
             "irma4u_gn_ns_max": TARGET_GN_NS, "speedup_vs_peer_min": TARGET_SPEEDUP,
+            "irma4u_eval_ns_max": TARGET_EVAL_NS, "overhead_ns_per_eval_max": TARGET_OVERHEAD_NS,
             "gn_met": gn_met, "speedup_met": speed_met,
         });
         v["solvers"] = json!({
@@ -982,21 +988,30 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "speedup vs peer (peer LM ~LM / sheave LM): {speedup:.2}x (target >= {TARGET_SPEEDUP}x: {})",
         if speed_met { "met" } else { "MISSED" }
     );
-    println!("GN ratio (peer LM ~GN / sheave GN): {speedup_gn:.2}x");
+    let met = |ok: bool| if ok { "met" } else { "MISSED" };
     println!(
-        "IPAnema 3 GN ratio (peer LM ~GN / sheave GN): {speedup_ipa:.2}x; one evaluation of its {m_ipa} residuals and rows: {eval_ipa_ns:.0} ns, per evaluation beyond it: sheave GN {:.0} ns, peer {:.0} ns",
+        "GN ratio (peer LM ~GN / sheave GN): {speedup_gn:.2}x (target >= {TARGET_SPEEDUP}x: {})",
+        met(speedup_gn >= TARGET_SPEEDUP)
+    );
+    println!(
+        "IPAnema 3 GN ratio (peer LM ~GN / sheave GN): {speedup_ipa:.2}x (target >= {TARGET_SPEEDUP}x: {}); one evaluation of its {m_ipa} residuals and rows: {eval_ipa_ns:.0} ns, per evaluation beyond it: sheave GN {:.0} ns, peer {:.0} ns",
+        met(speedup_ipa >= TARGET_SPEEDUP),
         f_ipa.median_ns / f_ipa.evals_mean - eval_ipa_ns,
         f_peer_ipa.median_ns / f_peer_ipa.evals_mean - eval_ipa_ns
     );
-    println!(
-        "one evaluation of the 11 residuals and Jacobian rows (shared by sheave and the peer): {eval_ns:.0} ns;\n  \
-         per evaluation beyond it: sheave GN {:.0} ns, sheave LM {:.0} ns, peer {:.0} ns",
+    let (over_gn, over_lm) = (
         f_gn.median_ns / f_gn.evals_mean - eval_ns,
         f_lm.median_ns / f_lm.evals_mean - eval_ns,
+    );
+    println!(
+        "one evaluation of the 11 residuals and Jacobian rows (shared by sheave and the peer): {eval_ns:.0} ns (target <= {TARGET_EVAL_NS:.0} ns: {});\n  \
+         per evaluation beyond it: sheave GN {over_gn:.0} ns, sheave LM {over_lm:.0} ns (target <= {TARGET_OVERHEAD_NS:.0} ns: {}), peer {:.0} ns",
+        met(eval_ns <= TARGET_EVAL_NS),
+        met(over_gn.max(over_lm) <= TARGET_OVERHEAD_NS),
         f_peer.median_ns / f_peer.evals_mean - eval_ns
     );
     println!(
-        "IRMA4U GN median {:.0} ns (target <= {TARGET_GN_NS:.0} ns: {}); the paper's 3.6 ms per solve is {:.0}x that",
+        "IRMA4U GN median {:.0} ns (target <= {TARGET_GN_NS:.0} ns on a quiet machine: {}); the paper's 3.6 ms per solve is {:.0}x that",
         f_gn.median_ns,
         if gn_met { "met" } else { "MISSED" },
         PAPER_MS * 1e6 / f_gn.median_ns
