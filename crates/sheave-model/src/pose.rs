@@ -143,7 +143,9 @@ pub struct PoseFrame {
     pub position: Vector3<f64>,
     /// `R = Rz(yaw) Ry(pitch) Rx(roll)`.
     pub rotation: Matrix3<f64>,
-    /// `[w_roll, w_pitch, w_yaw]` as columns: `R e_x`, `Rz(yaw) e_y`, `e_z`.
+    /// `[w_roll, w_pitch, w_yaw]` as columns: `R e_x`, `Rz(yaw) e_y`, `e_z`. Their
+    /// structural zeros (`w_pitch` has no z component, `w_yaw` is `e_z`) are relied on
+    /// by [`PoseFrame::point_gradient_row`]; build frames with [`PoseFrame::new`].
     pub rate_axes: Matrix3<f64>,
 }
 
