@@ -3,7 +3,8 @@
 //! IRMA4U problem (4 cable lengths, 4 swivel angles, 3 AHRS angles), Gauss-Newton on
 //! IPAnema 3's 8 cable lengths, and the `levenberg-marquardt` crate (0.15) on the
 //! identical weighted residuals `sqrt(w_i) r_i` and Jacobian rows `sqrt(w_i) J_i` of
-//! the IRMA4U problem.
+//! both problems. `--count WORKLOAD` replaces the timing by untimed passes for an
+//! instruction count under callgrind (docs/estimation.md, "Performance").
 //!
 //! Fairness (what is equal for every solver):
 //! - the samples: random valid poses around the robot's home pose, measurements by
@@ -83,6 +84,12 @@ pub struct BenchArgs {
     /// Time effect-aware solves instead: no effects, each supported effect alone, all.
     #[arg(long)]
     pub effects: bool,
+    /// Instead of timing, run `--rounds` untimed passes of one workload over the
+    /// samples, for an instruction count under callgrind (docs/estimation.md,
+    /// "Performance"): `gn`, `lm` (IRMA4U), `ipanema3` (GN), `eval` (one evaluation
+    /// of IRMA4U's residuals and rows per sample), `none` (the setup alone).
+    #[arg(long, value_name = "WORKLOAD")]
+    pub count: Option<String>,
 }
 
 /// Consecutive solves of one sample per timed batch (amortises the clock reads).
@@ -91,10 +98,15 @@ pub const BATCH: u32 = 4;
 pub const START_OFFSET: (f64, f64) = (0.01, 0.5 * std::f64::consts::PI / 180.0);
 /// The tension-aware paper's mean time per solve (ms), for the ratio in the report.
 pub const PAPER_MS: f64 = 3.6;
-/// Target: median IRMA4U Gauss-Newton solve (ns).
-pub const TARGET_GN_NS: f64 = 3000.0;
-/// Target: peer LM time over sheave LM time.
-pub const TARGET_SPEEDUP: f64 = 2.5;
+/// Target (docs/estimation.md, "Performance"): median IRMA4U Gauss-Newton solve (ns),
+/// on a quiet machine.
+pub const TARGET_GN_NS: f64 = 1000.0;
+/// Target: peer time over sheave time at matched accuracy (LM, GN, IPAnema 3 GN).
+pub const TARGET_SPEEDUP: f64 = 3.0;
+/// Target: one evaluation of IRMA4U's 11 residuals and rows (ns).
+pub const TARGET_EVAL_NS: f64 = 250.0;
+/// Target: sheave's time per evaluation beyond the shared evaluation (ns).
+pub const TARGET_OVERHEAD_NS: f64 = 150.0;
 /// "Comparable accuracy": the peer's mean distance to the optimum may exceed the sheave
 /// solver's by this factor (both are far below the noise-level error against the truth).
 pub const PEER_SLACK: f64 = 2.0;
@@ -710,6 +722,25 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let m = irma.channels.len();
     let mut cache: Vec<Cache> = vec![None; irma.robot.cable_count()];
 
+    if let Some(what) = &args.count {
+        let (solves, evals) = match what.as_str() {
+            "gn" => counted_solves(&gn, &mut ws_gn, &irma.samples, args.rounds),
+            "lm" => counted_solves(&lm, &mut ws_lm, &irma.samples, args.rounds),
+            "ipanema3" => counted_solves(&ipa_gn, &mut ws_ipa, &ipa.samples, args.rounds),
+            "eval" => counted_evaluations(&irma, &mut cache, args.rounds),
+            "none" => (0, 0),
+            other => {
+                return Err(format!(
+                    "bench: --count {other}: give gn, lm, ipanema3, eval or none"
+                ));
+            }
+        };
+        println!(
+            "counted workload `{what}`: {solves} solves, {evals} evaluations; divide callgrind's inclusive counts of counted_solves / counted_evaluations by these"
+        );
+        return Ok(());
+    }
+
     // Untimed pass: accuracy and effort of sheave's solvers.
     let out_gn: Vec<Outcome> = (0..n)
         .map(|i| sheave_solve(&gn, &mut ws_gn[i], &irma.samples[i]))
@@ -754,11 +785,23 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         &peer_lm.outcomes,
     );
     let (cfg_lm, cfg_gn) = (peer_config(peer_lm.tol), peer_config(peer_gn.tol));
+    // IPAnema 3 likewise: the peer matched to sheave GN on its 8 cable lengths.
+    let mut cache_ipa: Vec<Cache> = vec![None; ipa.robot.cable_count()];
+    let peer_ipa = calibrate(&ipa, &f_ipa, &mut cache_ipa);
+    let m_ipa = ipa.channels.len();
+    let sizes_ipa = if m_ipa == 8 { "U8 x U6" } else { "Dyn x U6" };
+    let mut f_peer_ipa = figures(
+        &format!("ipanema3 peer LM ({sizes_ipa}) ~GN"),
+        &ipa.samples,
+        &peer_ipa.outcomes,
+    );
+    let cfg_ipa = peer_config(peer_ipa.tol);
 
     // Timed passes.
     let mut cache_gn = cache.clone();
     let mut cache_dyn = cache.clone();
     let mut cache_eval = cache.clone();
+    let mut cache_ipa_eval = cache_ipa.clone();
     let (irma_r, ipa_r) = (&irma, &ipa);
     let mut runners: Vec<Runner<'_>> = vec![
         sheave_runner(&gn, &mut ws_gn, &irma_r.samples),
@@ -768,6 +811,8 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         peer_runner(cfg_gn, irma_r, &mut cache_gn, static_sizes),
         peer_runner(cfg_lm, irma_r, &mut cache_dyn, false),
         eval_runner(irma_r, &mut cache_eval),
+        peer_runner(cfg_ipa, ipa_r, &mut cache_ipa, true),
+        eval_runner(ipa_r, &mut cache_ipa_eval),
     ];
     let load_before = load_average();
     let wall = Instant::now();
@@ -789,6 +834,11 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     let mut f_eval = Figures::default();
     set_times(&mut f_eval, &mut times[6]);
     let eval_ns = f_eval.median_ns;
+    set_times(&mut f_peer_ipa, &mut times[7]);
+    let mut f_eval_ipa = Figures::default();
+    set_times(&mut f_eval_ipa, &mut times[8]);
+    let eval_ipa_ns = f_eval_ipa.median_ns;
+    let speedup_ipa = f_peer_ipa.median_ns / f_ipa.median_ns;
 
     let speedup = f_peer.median_ns / f_lm.median_ns;
     let speedup_gn = f_peer_gn.median_ns / f_gn.median_ns;
@@ -824,6 +874,12 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
             "peer_lm_gn_matched_ns": f_peer_gn.median_ns,
             "peer_lm_dyn_ns": f_peer_dyn.median_ns,
             "irma4u_eval_ns": eval_ns,
+            "ipanema3_eval_ns": eval_ipa_ns,
+            "peer_ipanema3_gn_matched_ns": f_peer_ipa.median_ns,
+            "speedup_ipanema3_gn_vs_peer": speedup_ipa,
+            "irma4u_gn_overhead_ns_per_eval": f_gn.median_ns / f_gn.evals_mean - eval_ns,
+            "irma4u_lm_overhead_ns_per_eval": f_lm.median_ns / f_lm.evals_mean - eval_ns,
+            "ipanema3_gn_overhead_ns_per_eval": f_ipa.median_ns / f_ipa.evals_mean - eval_ipa_ns,
             "speedup_vs_peer": speedup,
             "speedup_gn_vs_peer": speedup_gn,
             "speedup_gn_vs_paper": PAPER_MS * 1e6 / f_gn.median_ns,
@@ -844,16 +900,18 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         });
         v["targets"] = json!({
             "irma4u_gn_ns_max": TARGET_GN_NS, "speedup_vs_peer_min": TARGET_SPEEDUP,
+            "irma4u_eval_ns_max": TARGET_EVAL_NS, "overhead_ns_per_eval_max": TARGET_OVERHEAD_NS,
             "gn_met": gn_met, "speedup_met": speed_met,
         });
         v["solvers"] = json!({
             "irma4u_gn": acc(&f_gn), "irma4u_lm": acc(&f_lm), "ipanema3_gn": acc(&f_ipa),
             "peer_lm": acc(&f_peer), "peer_lm_gn_matched": acc(&f_peer_gn),
-            "peer_lm_dyn": acc(&f_peer_dyn),
+            "peer_lm_dyn": acc(&f_peer_dyn), "peer_ipanema3_gn_matched": acc(&f_peer_ipa),
         });
         v["peer"] = json!({
             "crate": "levenberg-marquardt 0.15", "sizes": sizes,
             "matched_to_lm": cal(&peer_lm), "matched_to_gn": cal(&peer_gn),
+            "ipanema3_sizes": sizes_ipa, "ipanema3_matched_to_gn": cal(&peer_ipa),
         });
         v["residual_cost_max_rel_diff"] = json!(resid_rel);
         v["setup"] = json!({
@@ -898,7 +956,15 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "ori err",
         "to opt m"
     );
-    let rows = [&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn, &f_peer_dyn];
+    let rows = [
+        &f_gn,
+        &f_lm,
+        &f_ipa,
+        &f_peer,
+        &f_peer_gn,
+        &f_peer_dyn,
+        &f_peer_ipa,
+    ];
     for f in rows {
         println!(
             "{:<32} {:>9.0} {:>8.0} {:>8.0} {:>5.2} {:>5.2} {:>5.1}% {:>9.2e} {:>9.2e} {:>9.2e}",
@@ -919,7 +985,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
          iter: steps for sheave, Jacobian evaluations for the peer; evals: residual evaluations;\n \
          ~LM / ~GN: the peer's tolerance matched to sheave LM's / GN's accuracy)"
     );
-    for f in [&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn] {
+    for f in [&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn, &f_peer_ipa] {
         let st: Vec<String> = f.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("  {} stopped by: {}", f.label.trim(), st.join(", "));
     }
@@ -928,21 +994,39 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         "speedup vs peer (peer LM ~LM / sheave LM): {speedup:.2}x (target >= {TARGET_SPEEDUP}x: {})",
         if speed_met { "met" } else { "MISSED" }
     );
-    println!("GN ratio (peer LM ~GN / sheave GN): {speedup_gn:.2}x");
+    let met = |ok: bool| if ok { "met" } else { "MISSED" };
     println!(
-        "one evaluation of the 11 residuals and Jacobian rows (shared by sheave and the peer): {eval_ns:.0} ns;\n  \
-         per evaluation beyond it: sheave GN {:.0} ns, sheave LM {:.0} ns, peer {:.0} ns",
+        "GN ratio (peer LM ~GN / sheave GN): {speedup_gn:.2}x (target >= {TARGET_SPEEDUP}x: {})",
+        met(speedup_gn >= TARGET_SPEEDUP)
+    );
+    println!(
+        "IPAnema 3 GN ratio (peer LM ~GN / sheave GN): {speedup_ipa:.2}x (target >= {TARGET_SPEEDUP}x: {}); one evaluation of its {m_ipa} residuals and rows: {eval_ipa_ns:.0} ns, per evaluation beyond it: sheave GN {:.0} ns, peer {:.0} ns",
+        met(speedup_ipa >= TARGET_SPEEDUP),
+        f_ipa.median_ns / f_ipa.evals_mean - eval_ipa_ns,
+        f_peer_ipa.median_ns / f_peer_ipa.evals_mean - eval_ipa_ns
+    );
+    let (over_gn, over_lm) = (
         f_gn.median_ns / f_gn.evals_mean - eval_ns,
         f_lm.median_ns / f_lm.evals_mean - eval_ns,
+    );
+    println!(
+        "one evaluation of the 11 residuals and Jacobian rows (shared by sheave and the peer): {eval_ns:.0} ns (target <= {TARGET_EVAL_NS:.0} ns: {});\n  \
+         per evaluation beyond it: sheave GN {over_gn:.0} ns, sheave LM {over_lm:.0} ns (target <= {TARGET_OVERHEAD_NS:.0} ns: {}), peer {:.0} ns",
+        met(eval_ns <= TARGET_EVAL_NS),
+        met(over_gn.max(over_lm) <= TARGET_OVERHEAD_NS),
         f_peer.median_ns / f_peer.evals_mean - eval_ns
     );
     println!(
-        "IRMA4U GN median {:.0} ns (target <= {TARGET_GN_NS:.0} ns: {}); the paper's 3.6 ms per solve is {:.0}x that",
+        "IRMA4U GN median {:.0} ns (target <= {TARGET_GN_NS:.0} ns on a quiet machine: {}); the paper's 3.6 ms per solve is {:.0}x that",
         f_gn.median_ns,
         if gn_met { "met" } else { "MISSED" },
         PAPER_MS * 1e6 / f_gn.median_ns
     );
-    for (what, c) in [("~LM", &peer_lm), ("~GN", &peer_gn)] {
+    for (what, c) in [
+        ("~LM", &peer_lm),
+        ("~GN", &peer_gn),
+        ("IPAnema 3 ~GN", &peer_ipa),
+    ] {
         println!(
             "peer {what}: ftol = xtol = {:e}, gtol = 0: the loosest of 1e-1..1e-14 with mean distance to the optimum <= {PEER_SLACK} x ({:.1e} m, {:.1e} rad){}",
             c.tol,
@@ -961,6 +1045,47 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     Ok(())
 }
 
+/// `rounds` untimed passes of `est` over `samples` (the `--count` workload); returns
+/// the solves and residual evaluations done. Not inlined, so callgrind can isolate it.
+#[inline(never)]
+pub fn counted_solves(
+    est: &Estimator,
+    ws: &mut [Workspace],
+    samples: &[Sample],
+    rounds: usize,
+) -> (u64, u64) {
+    let (mut solves, mut evals) = (0, 0);
+    for _ in 0..rounds {
+        for (ws, s) in ws.iter_mut().zip(samples) {
+            let r = black_box(est.solve_in(ws, black_box(&s.start)));
+            solves += 1;
+            evals += r.evaluations as u64;
+        }
+    }
+    (solves, evals)
+}
+
+/// `rounds` passes of one evaluation of every residual and Jacobian row of `p` at each
+/// sample's start (the `--count eval` workload, the body of [`eval_runner`]).
+#[inline(never)]
+pub fn counted_evaluations(p: &Problem, cache: &mut [Cache], rounds: usize) -> (u64, u64) {
+    let mut evals = 0;
+    for _ in 0..rounds {
+        for s in &p.samples {
+            let mut ctx = EvalContext::new(&p.robot, black_box(&s.start), cache);
+            let mut acc = 0.0;
+            for c in &p.channels {
+                if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
+                    acc += h + row[0] + row[5];
+                }
+            }
+            black_box(acc);
+            evals += 1;
+        }
+    }
+    (0, evals)
+}
+
 /// A timed sheave solver over `samples`, one workspace per sample.
 pub fn sheave_runner<'a>(
     est: &'a Estimator,
@@ -977,8 +1102,8 @@ pub fn sheave_runner<'a>(
     })
 }
 
-/// A timed peer solver over `p`'s samples, with `U11 x U6` matrices when `fixed`
-/// (11 residuals), else `Dyn x U6`.
+/// A timed peer solver over `p`'s samples, with fixed-size matrices (`U11 x U6` or
+/// `U8 x U6`) when `fixed` and the residual count is 11 or 8, else `Dyn x U6`.
 pub fn peer_runner<'a>(
     cfg: PeerLm<f64>,
     p: &'a Problem,
@@ -990,8 +1115,10 @@ pub fn peer_runner<'a>(
         let s = &p.samples[i];
         let t = Instant::now();
         for _ in 0..BATCH {
-            if fixed {
+            if fixed && m == 11 {
                 black_box(peer_solve(&cfg, p, s, cache, Const::<11>));
+            } else if fixed && m == 8 {
+                black_box(peer_solve(&cfg, p, s, cache, Const::<8>));
             } else {
                 black_box(peer_solve(&cfg, p, s, cache, Dyn(m)));
             }

@@ -143,7 +143,9 @@ pub struct PoseFrame {
     pub position: Vector3<f64>,
     /// `R = Rz(yaw) Ry(pitch) Rx(roll)`.
     pub rotation: Matrix3<f64>,
-    /// `[w_roll, w_pitch, w_yaw]` as columns: `R e_x`, `Rz(yaw) e_y`, `e_z`.
+    /// `[w_roll, w_pitch, w_yaw]` as columns: `R e_x`, `Rz(yaw) e_y`, `e_z`. Their
+    /// structural zeros (`w_pitch` has no z component, `w_yaw` is `e_z`) are relied on
+    /// by [`PoseFrame::point_gradient_row`]; build frames with [`PoseFrame::new`].
     pub rate_axes: Matrix3<f64>,
 }
 
@@ -184,10 +186,17 @@ impl PoseFrame {
     /// point whose rotated offset is `offset = R a'`: `[g, (w_k x offset) . g]`.
     #[inline]
     pub fn point_gradient_row(&self, g: &Vector3<f64>, offset: &Vector3<f64>) -> [f64; 6] {
-        // (w x o) . g = w . (o x g)
+        // (w x o) . g = w . (o x g); w_pitch has no z component and w_yaw is e_z.
         let og = offset.cross(g);
-        let ang = self.rate_axes.transpose() * og;
-        [g.x, g.y, g.z, ang.x, ang.y, ang.z]
+        let w = &self.rate_axes;
+        [
+            g.x,
+            g.y,
+            g.z,
+            w[(0, 0)] * og.x + w[(1, 0)] * og.y + w[(2, 0)] * og.z,
+            w[(0, 1)] * og.x + w[(1, 1)] * og.y,
+            og.z,
+        ]
     }
 }
 
