@@ -125,5 +125,16 @@ fn finds_a_late_tracker_on_a_lab_like_log_and_estimation_corrects_it() {
     let p = Summary::of(&plain.estimate(&data).unwrap());
     let a = Summary::of(&aware.estimate(&data).unwrap());
     let (p, a) = (p.pos_err_mean.unwrap(), a.pos_err_mean.unwrap());
-    assert!(a < 0.8 * p, "effect-aware {a} m vs plain {p} m");
+    // The floor: the same log with a tracker on time (same seed, same noise). The
+    // AHRS noise sets it near 1 mm, so the 0.37 mm of lag adds only in quadrature;
+    // the effect-aware error must close most of the gap to the floor.
+    let on_time = Dataset::from_csv_str(&lab_like_log(0.0), "on-time.csv").unwrap();
+    let f = Summary::of(&plain.estimate(&on_time).unwrap())
+        .pos_err_mean
+        .unwrap();
+    assert!(p > f, "the lag costs accuracy: {p} vs {f}");
+    assert!(
+        (a - f).abs() < 0.3 * (p - f),
+        "effect-aware {a} m, plain {p} m, on-time floor {f} m"
+    );
 }
