@@ -1212,3 +1212,82 @@ fn compliance_derivative_at_nominal() {
         );
     }
 }
+
+/// At `theta = 0` (where a fit starts) every entry that changes a prediction by a
+/// first-order amount has its derivative: central differences at the nominal model
+/// for the geometry, encoder, sensor and AHRS blocks on every channel kind (the
+/// tension-driven blocks have their own one-sided tests above; sag is second order
+/// at zero weight and latency acts on the measurements).
+#[test]
+fn every_first_order_derivative_exists_at_nominal() {
+    for s in [&*IRMA4U, &*IPANEMA3, &*ROBOCRANE] {
+        let mut rng = ChaCha8Rng::seed_from_u64(17);
+        let options = Options {
+            sag: false,
+            toe: false,
+            slack: false,
+        };
+        let x = s.robot.home.to_vector() + PoseVector::new(0.05, -0.03, 0.02, 0.03, -0.02, 0.04);
+        let case = s.case_with(x, &mut rng, options);
+        let lay = *case.model.layout();
+        let mut t0 = vec![0.0; lay.len()];
+        for i in lay.range(Block::CreepTime) {
+            t0[i] = 1200.0;
+        }
+        let model = case.model.with_theta(&t0).unwrap();
+        let row = model.prepare(&case.data).unwrap().row(case.sample);
+        let blocks = [
+            Block::FrameAnchor,
+            Block::PlatformAnchor,
+            Block::PulleyRadius,
+            Block::RatioSensor,
+            Block::HomingSensor,
+            Block::SwivelOffset,
+            Block::AhrsMisalignment,
+            Block::AhrsBias,
+            Block::YawDrift,
+        ];
+        let mut channels: Vec<Builtin> = (1..=s.n()).map(Builtin::CableLength).collect();
+        channels.extend((0..3).map(Builtin::Ahrs));
+        for b in channels {
+            let mut d = vec![0.0; lay.len()];
+            model.predict(b, &case.x, &row, Some(&mut d)).unwrap();
+            for blk in blocks {
+                for i in lay.range(blk) {
+                    if blk == Block::PulleyRadius
+                        && !matches!(
+                            s.robot.cables[lay.id(i).cable.unwrap() - 1].anchor,
+                            sheave::model::FrameAnchor::SwivelPulley(_)
+                        )
+                    {
+                        continue;
+                    }
+                    let h = 1e-6;
+                    let f = |v: f64| {
+                        let mut t = t0.clone();
+                        t[i] = v;
+                        let m = model.with_theta(&t).unwrap();
+                        let r = m.prepare(&case.data).unwrap().row(case.sample);
+                        m.predict(b, &case.x, &r, None).unwrap().0
+                    };
+                    let fd = {
+                        let diff = f(h) - f(-h);
+                        let diff = if matches!(b, Builtin::Ahrs(_)) {
+                            sheave::model::wrap_angle(diff)
+                        } else {
+                            diff
+                        };
+                        diff / (2.0 * h)
+                    };
+                    assert!(
+                        (d[i] - fd).abs() <= 1e-6 * (1.0 + fd.abs()),
+                        "{:?} {}: analytic {:e}, difference {fd:e} at theta = 0",
+                        b,
+                        lay.id(i).name(),
+                        d[i]
+                    );
+                }
+            }
+        }
+    }
+}

@@ -333,6 +333,16 @@ impl EffectModel {
             None => {
                 value = x[3 + axis];
                 rowx[3 + axis] = 1.0;
+                if S::ON {
+                    // At R_m = I: d out / d rpy_m = E(x)^-1 R (the misalignment's
+                    // signature where a fit starts).
+                    let frame = ctx.frame();
+                    let e_inv = frame.rate_axes.try_inverse().unwrap_or_else(Matrix3::zeros);
+                    let mm = e_inv * frame.rotation;
+                    for j in 0..3 {
+                        theta.add(self.layout.at(Block::AhrsMisalignment, j), mm[(axis, j)]);
+                    }
+                }
             }
             Some(m) => {
                 let frame = ctx.frame();
