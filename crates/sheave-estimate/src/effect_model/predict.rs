@@ -164,15 +164,15 @@ impl EffectModel {
             Builtin::Laser(c, offset) => {
                 let k = c - 1;
                 let rot = ctx.frame().rotation;
-                let anchor = self.robot.cables[k].anchor;
-                let a = ctx.frame().position
-                    + ctx.frame().rotation * self.robot.cables[k].platform_anchor;
+                let position = ctx.frame().position;
                 let v = ctx.cable(c)?;
-                let st = *v.state;
+                let st = v.state;
                 let g = st.straight_gradient;
                 let rowx = v.row(&g);
                 if S::ON {
-                    let dr = plane_frame(&anchor, &a, &st).map_or(0.0, |f| f.dstraight_dr);
+                    let a = position + v.offset;
+                    let anchor = &self.robot.cables[k].anchor;
+                    let dr = plane_frame(anchor, &a, st).map_or(0.0, |f| f.dstraight_dr);
                     self.geometry_theta(k, &g, &rot, dr, theta);
                 }
                 Ok((st.straight_length - offset, rowx))
@@ -210,11 +210,12 @@ impl EffectModel {
         let k = c - 1;
         let p = &self.params;
         let rot = ctx.frame().rotation;
+        let position = ctx.frame().position;
         let cable = &self.robot.cables[k];
-        let a = ctx.frame().position + rot * cable.platform_anchor;
         let v = ctx.cable(c)?;
-        let st = *v.state;
-        let offset = *v.offset;
+        // Read in place (the cable state is shared with the other channels).
+        let st = v.state;
+        let a = position + v.offset;
         let cr = &row.cables[k];
         let tau = if cr.usable { cr.tension } else { 0.0 };
         let law = &self.laws[k];
@@ -222,7 +223,7 @@ impl EffectModel {
         let deps_dtau = law.compliance(tau);
         let f = 1.0 / (1.0 + eps);
         let plane = if S::ON || p.sag_weight[k] > 0.0 {
-            plane_frame(&cable.anchor, &a, &st)
+            plane_frame(&cable.anchor, &a, st)
         } else {
             None
         };
@@ -231,7 +232,7 @@ impl EffectModel {
         let mut sagged = None;
         if p.sag_weight[k] > 0.0 && cr.usable {
             sagged = sag_terms(
-                &st,
+                st,
                 plane.as_ref(),
                 &a,
                 tau,
@@ -273,7 +274,7 @@ impl EffectModel {
         let q = base - h.unstretched + p.homing_drive[k];
         let value = h.encoder + s_ratio * q + p.homing_sensor[k];
         let grad = g_a * (s_ratio * cf);
-        let rowx = ctx.frame().point_gradient_row(&grad, &offset);
+        let rowx = v.row(&grad);
         if S::ON {
             let lay = &self.layout;
             let e_d = 1.0 + p.ratio_drive[k];
