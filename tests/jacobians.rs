@@ -1,4 +1,4 @@
-//! Property tests of every analytic pose Jacobian in sheave (issue 2, section 3).
+//! Property tests of every analytic pose Jacobian in sheave (`docs/kinematics.md`, "How the Jacobians are tested").
 //!
 //! For each of the three reference robots, on random valid poses, the analytic
 //! pose-Jacobian rows are compared with central finite differences:
@@ -10,7 +10,7 @@
 //!   `Builtin` lowering and a context shared by every channel must give the same value
 //!   and row as a fresh context.
 //!
-//! Every property test runs 2,000 random poses (issue 2 asks for at least 1,000);
+//! Every property test runs 2,000 random poses (at least 1,000 by design);
 //! `PROPTEST_CASES` raises it.
 //!
 //! # Pose boxes
@@ -68,7 +68,7 @@ const MIN_AXIS_DISTANCE: f64 = 0.3;
 /// Shortest straight cable segment (m) inside the boxes.
 const MIN_STRAIGHT: f64 = 0.3;
 
-/// Cases per test: 2,000 (issue 2 asks for at least 1,000), more when `PROPTEST_CASES`
+/// Cases per test: 2,000 (at least 1,000 by design), more when `PROPTEST_CASES`
 /// asks for more.
 fn cases() -> u32 {
     Config::default().cases.max(2000)

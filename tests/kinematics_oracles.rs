@@ -1,7 +1,6 @@
-//! Oracles for the swivel-pulley and point-anchor kinematics (issue 2, section 3;
-//! `docs/kinematics.md`).
+//! Oracles for the swivel-pulley and point-anchor kinematics (`docs/kinematics.md`).
 //!
-//! - (a) the wrap-beyond-pi oracle of the issue;
+//! - (a) the published wrap-beyond-pi oracle (beta = 3.3419 rad, l = 0.298247 m);
 //! - (b) agreement with a brute-force search for the tangent point, which shares none
 //!   of the library's closed form (no `psi` formula, no `atan2`): the pulley plane is the
 //!   plane of the swivel axis and the anchor, the exit point is found on the pulley
@@ -26,7 +25,7 @@ use sheave::model::{CableState, GeometryError, PointAnchor, PoseFrame, SwivelPul
 use sheave::prelude::*;
 use std::f64::consts::PI;
 
-/// Relative tolerance of the brute-force comparison (issue 2 / the brief: 1e-9).
+/// Relative tolerance of the brute-force comparison (assumed: 1e-9).
 const REL: f64 = 1e-9;
 
 fn robot(file: &str) -> Robot {
@@ -200,7 +199,7 @@ fn a_wrap_beyond_pi() {
     let p = oracle_pulley();
     let a = Vector3::new(0.02, 0.0, -0.2);
     let st = p.evaluate(&a, 1).unwrap();
-    // Issue 2: beta = 3.3419 rad (4 decimals), l = 0.298247 m (6 decimals, truncated;
+    // The published oracle: beta = 3.3419 rad (4 decimals), l = 0.298247 m (6 decimals, truncated;
     // the exact value is 0.29824786...).
     assert!(st.wrap_angle > PI, "a wrap beyond pi: {}", st.wrap_angle);
     assert!(

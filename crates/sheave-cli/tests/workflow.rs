@@ -158,7 +158,7 @@ fn reproduce_tension_aware_shows_the_paper_pattern() {
 }
 
 #[test]
-fn reproduce_dclm_json_has_the_issue_keys() {
+fn reproduce_dclm_json_has_the_documented_keys() {
     let json = sheave(&["reproduce", "dclm", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     for run in ["ik", "dclm", "ik_payload", "dclm_payload"] {

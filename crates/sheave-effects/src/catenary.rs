@@ -12,7 +12,7 @@
 //! z = V L0/EA - W L0/(2 EA) + (1/w) (sqrt(H^2 + V^2) - sqrt(H^2 + (V - W)^2))
 //! ```
 //!
-//! (Irvine, *Cable Structures*, 1981; the issue's formula.) At the lower end the cable
+//! (Irvine, *Cable Structures*, 1981.) At the lower end the cable
 //! pulls its support with `(H, V - W)` along the cable (towards the upper end); at the
 //! upper end with `(-H, -V)`.
 

@@ -828,7 +828,7 @@ impl Effect for Payload {
     }
 }
 
-/// Every type tag, in the order.
+/// Every type tag, in the order of `docs/simulator.md`, section 3.
 pub const TAGS: [&str; 21] = [
     "elasticity",
     "sag",

@@ -1,5 +1,5 @@
 //! Kinematics of one cable: the swivel-pulley model and the point anchor, exactly as
-//! `conventions.md` ("Swivel pulley geometry") defines them.
+//! `docs/kinematics.md` ("Swivel pulley") defines them.
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -48,7 +48,7 @@ pub enum GeometryError {
 /// Assumed: 1 um is far below every pulley radius and every sensor's resolution.
 pub const AXIS_EPS: f64 = 1e-6;
 
-/// A swivel pulley (conventions.md): entry point `d` on the swivel axis, right-handed
+/// A swivel pulley (`docs/kinematics.md`): entry point `d` on the swivel axis, right-handed
 /// orthonormal frame `(i, j, k)` with `k` the swivel axis in the incoming cable's
 /// direction of travel and `i` the zero of the swivel angle, radius `r` to the cable's
 /// centre line.
@@ -269,7 +269,8 @@ mod tests {
 
     #[test]
     fn wrap_beyond_pi_oracle() {
-        // Issue 2: beta = 3.3419 rad, l = 0.298247 m (quoted truncated to 6 decimals; exact 0.2982478).
+        // A wrap beyond pi (`docs/kinematics.md`, "Swivel pulley"): beta = 3.3419 rad,
+        // l = 0.298247 m (published truncated to 6 decimals; exact 0.2982478).
         let st = oracle_pulley()
             .evaluate(&Vector3::new(0.02, 0.0, -0.2), 1)
             .unwrap();

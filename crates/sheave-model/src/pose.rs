@@ -1,5 +1,5 @@
 //! Platform pose `zeta = [x, y, z, roll, pitch, yaw]` and its rotation
-//! `R = Rz(yaw) Ry(pitch) Rx(roll)` (conventions.md, "Frames and pose").
+//! `R = Rz(yaw) Ry(pitch) Rx(roll)` (`docs/kinematics.md`, "Pose and rotation").
 
 use nalgebra::{Matrix3, Vector3, Vector6};
 use serde::{Deserialize, Serialize};

@@ -1,4 +1,5 @@
-//! Measures the calibrated magnitudes of issue 3, section 6, and times the IRMA4U scan.
+//! Measures the calibrated magnitudes of `docs/simulator.md`, section 5 ("Calibration"),
+//! and times the IRMA4U scan.
 //!
 //! Run from the workspace root: `cargo run --release -p sheave-sim --example calibrate`.
 //! Prints: IRMA4U scan tension and length ranges and wall time (all effects on);

@@ -5,7 +5,7 @@
 //! # Forward statics
 //! The pose `zeta` at rest minimises the potential energy
 //! `U(zeta) = m g0 z_G(zeta) + sum_i E_i(l_i(zeta))`, with `E_i` the elastic energy of
-//! cable `i` (zero while slack). Following the advice for the stiff yaw mode of
+//! cable `i` (zero while slack). For the stiff yaw mode of
 //! IRMA4U, the solver does not minimise `U` as a stiff penalty but solves its
 //! stationarity conditions in the smooth *mixed* form, pose and tensions as unknowns:
 //!

@@ -202,7 +202,7 @@ fn every_effect_changes_only_its_channels() {
     for e in effects {
         let physical = e.signals(&r).contains(&Signal::Truth(0));
         if physical && e.typetag_name() != "elasticity" && e.typetag_name() != "payload" {
-            // Machine/model mismatches are simulated with elastic cables (issue 3: with
+            // Machine/model mismatches are simulated with elastic cables (`docs/simulator.md`, "Homing and control": with
             // inextensible cables IRMA4U's stiff yaw mode turns a mm into degrees and
             // slack cables): compare elastic+effect against elastic.
             check_on(
