@@ -133,10 +133,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         })
         .collect();
     let solver = AnySolver::GaussNewton(GaussNewton {
-        termination: Termination {
-            residual_tolerance: false,
-            ..Termination::default()
-        },
+        termination: Termination::to_optimum(),
         ..GaussNewton::default()
     });
     let weights: Vec<f64> = set

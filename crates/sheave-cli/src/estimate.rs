@@ -87,7 +87,7 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         set,
         solver_with(a.solver, !a.no_residual_stop),
     );
-    let mut slack = None;
+    let mut slack = false;
     if let Some(path) = &a.effects {
         let model = EffectModel::load(&robot, path).map_err(|e| e.to_string())?;
         if !a.json {
@@ -95,10 +95,7 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
                 println!("note: {n}");
             }
         }
-        if model.uses_tensions() {
-            let p = model.prepare(&data).map_err(|e| e.to_string())?;
-            slack = Some(p.unusable_tension_samples);
-        }
+        slack = model.uses_tensions();
         est = est.with_effects(model);
     }
     let pb = progress::bar(data.len() as u64, "estimating");
@@ -131,16 +128,13 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
     }
     let s = Summary::of(&results);
     if a.json {
-        let mut v = serde_json::to_value(&s).expect("json");
-        if let Some(n) = slack {
-            v["slack_tension_samples"] = n.into();
-        }
-        println!("{}", serde_json::to_string_pretty(&v).expect("json"));
+        println!("{}", serde_json::to_string_pretty(&s).expect("json"));
     } else {
         print_summary(&s);
-        if let Some(n) = slack {
+        if slack {
             println!(
-                "samples with a missing, slack or negative tension (no stretch, sag or creep correction there): {n}"
+                "samples with a missing, slack or negative tension (no stretch, sag or creep correction there): {}",
+                s.slack_tension_samples
             );
         }
     }

@@ -13,8 +13,8 @@ use sheave_estimate::channel::{
 use sheave_estimate::effect_model::{Block, EffectParams, Layout};
 use sheave_estimate::error_model::Constant;
 use sheave_estimate::{
-    AnySolver, ChannelSet, ChannelSpec, Dataset, EffectModel, Estimator, GaussNewton, Summary,
-    Termination,
+    AnySolver, ChannelSet, ChannelSpec, Dataset, EffectModel, Estimator, GaussNewton,
+    SampleEstimate, Summary, Termination,
 };
 use sheave_model::Robot;
 use std::collections::BTreeMap;
@@ -237,6 +237,30 @@ pub fn floor_models(robot: &Robot, floors: &BTreeMap<String, f64>) -> Result<Cha
     ChannelSet::new(specs(&logged, &fl), robot)
 }
 
+/// Estimates `data` to the least-squares optimum (`Termination::to_optimum`) with the
+/// error models of `errors` (else `set_specs`), with the effect model `model` if any.
+fn estimates(
+    robot: &Robot,
+    set_specs: Vec<ChannelSpec>,
+    errors: Option<&str>,
+    model: Option<&EffectModel>,
+    data: &Dataset,
+) -> Option<Vec<SampleEstimate>> {
+    let set = match errors {
+        Some(p) => ChannelSet::load(p, robot).ok()?,
+        None => ChannelSet::new(set_specs, robot).ok()?,
+    };
+    let solver = AnySolver::GaussNewton(GaussNewton {
+        termination: Termination::to_optimum(),
+        ..GaussNewton::default()
+    });
+    let mut est = Estimator::with_solver(robot.clone(), set, solver);
+    if let Some(m) = model {
+        est = est.with_effects(m.clone());
+    }
+    est.estimate(data).ok()
+}
+
 /// Per-row position errors of plain estimation of `data` (m; NaN where a solve failed).
 fn pose_errors(
     robot: &Robot,
@@ -244,19 +268,7 @@ fn pose_errors(
     errors: Option<&str>,
     data: &Dataset,
 ) -> Option<Vec<f64>> {
-    let set = match errors {
-        Some(p) => ChannelSet::load(p, robot).ok()?,
-        None => ChannelSet::new(set_specs, robot).ok()?,
-    };
-    let solver = AnySolver::GaussNewton(GaussNewton {
-        termination: Termination {
-            residual_tolerance: false,
-            ..Termination::default()
-        },
-        ..GaussNewton::default()
-    });
-    let est = Estimator::with_solver(robot.clone(), set, solver);
-    let r = est.estimate(data).ok()?;
+    let r = estimates(robot, set_specs, errors, None, data)?;
     Some(
         r.iter()
             .map(|e| e.position_error.unwrap_or(f64::NAN))
@@ -264,6 +276,7 @@ fn pose_errors(
     )
 }
 
+/// Mean position and orientation errors of estimating `data` (with `model` if any).
 fn pose_error(
     robot: &Robot,
     set_specs: Vec<ChannelSpec>,
@@ -271,22 +284,7 @@ fn pose_error(
     model: Option<&EffectModel>,
     data: &Dataset,
 ) -> Option<(f64, f64)> {
-    let set = match errors {
-        Some(p) => ChannelSet::load(p, robot).ok()?,
-        None => ChannelSet::new(set_specs, robot).ok()?,
-    };
-    let solver = AnySolver::GaussNewton(GaussNewton {
-        termination: Termination {
-            residual_tolerance: false,
-            ..Termination::default()
-        },
-        ..GaussNewton::default()
-    });
-    let mut est = Estimator::with_solver(robot.clone(), set, solver);
-    if let Some(m) = model {
-        est = est.with_effects(m.clone());
-    }
-    let s = Summary::of(&est.estimate(data).ok()?);
+    let s = Summary::of(&estimates(robot, set_specs, errors, model, data)?);
     Some((s.pos_err_mean?, s.ori_err_mean?))
 }
 

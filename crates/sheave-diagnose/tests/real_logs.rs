@@ -113,10 +113,7 @@ fn finds_a_late_tracker_on_a_lab_like_log_and_estimation_corrects_it() {
     // Effect-aware estimation with the found effects corrects the timing.
     let set = || ChannelSet::load(repo("models/irma4u-constant.toml"), &robot).unwrap();
     let solver = AnySolver::GaussNewton(GaussNewton {
-        termination: Termination {
-            residual_tolerance: false,
-            ..Termination::default()
-        },
+        termination: Termination::to_optimum(),
         ..GaussNewton::default()
     });
     let plain = Estimator::with_solver(robot.clone(), set(), solver);

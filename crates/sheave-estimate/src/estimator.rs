@@ -107,6 +107,9 @@ pub struct SampleEstimate {
     pub position_error: Option<f64>,
     /// Orientation error (rad): the angle of `R_gt^T R_est`, when `gt_*` is present.
     pub orientation_error: Option<f64>,
+    /// With tension-driven effects on: some cable's tension was missing, slack or
+    /// negative at this sample, so its corrections were off (`docs/effects.md`).
+    pub tension_fallback: bool,
 }
 
 /// Figures over a run, as `sheave estimate` prints them (SI units; times in us).
@@ -134,6 +137,9 @@ pub struct Summary {
     pub time_max_us: f64,
     /// Samples with a complete ground-truth pose (the error figures are over these).
     pub gt_samples: usize,
+    /// Samples whose tension-driven effect corrections were off for some cable
+    /// (missing, slack or negative tension; 0 without such effects).
+    pub slack_tension_samples: usize,
     /// Failed solves by status name.
     pub failures: std::collections::BTreeMap<String, usize>,
 }
@@ -177,6 +183,7 @@ impl Summary {
             time_mean_us: est.iter().map(|e| e.time_ns as f64).sum::<f64>() / nf / 1e3,
             time_max_us: est.iter().map(|e| e.time_ns).max().unwrap_or(0) as f64 / 1e3,
             gt_samples: est.iter().filter(|e| e.position_error.is_some()).count(),
+            slack_tension_samples: est.iter().filter(|e| e.tension_fallback).count(),
             failures,
         }
     }
@@ -421,6 +428,7 @@ impl<S: Solver> Estimator<S> {
         let cols = self.columns(data)?;
         let prepared = self.effects.as_ref().map(|m| m.prepare(data)).transpose()?;
         let prepared = prepared.as_ref();
+        let uses_tensions = self.effects.as_ref().is_some_and(|m| m.uses_tensions());
         let gt = data.pose_columns("gt_");
         let segments = data.segments();
         let parts: Vec<Result<Vec<SampleEstimate>, DatasetError>> = segments
@@ -460,6 +468,8 @@ impl<S: Solver> Estimator<S> {
                         time_ns,
                         position_error: pe,
                         orientation_error: oe,
+                        tension_fallback: uses_tensions
+                            && ws.effects.cables.iter().any(|c| !c.usable),
                     });
                     if out.len() % 256 == 0 {
                         progress(256);

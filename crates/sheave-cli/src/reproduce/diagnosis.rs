@@ -127,26 +127,12 @@ fn elastic(n: usize, ea: f64) -> Box<dyn Effect> {
     })
 }
 
-/// IRMA4U's noise: models/scenarios/irma4u-noise.toml.
-fn irma4u_noise(n: usize) -> Effects {
-    vec![
-        Box::new(TensionNoise {
-            correlation_time: None,
-            channel: ChannelGroup::Length,
-            envelopes: vec![Envelope::Constant { value: 2e-4 }; n],
-        }),
-        Box::new(TensionNoise {
-            correlation_time: None,
-            channel: ChannelGroup::Swivel,
-            envelopes: vec![Envelope::Constant { value: 1e-3 }; n],
-        }),
-        // 0.30, 0.16, 0.35 deg (the tension-aware paper, Table 1).
-        Box::new(AhrsNoise {
-            correlation_time: None,
-            std: [5.23599e-3, 2.79253e-3, 6.10865e-3],
-        }),
-        Box::new(LoadCellNoise { std: vec![0.5; n] }),
-    ]
+/// IRMA4U's noise: the effects of the shipped `models/scenarios/irma4u-noise.toml`
+/// (the worked example of docs/effects.md), read from the file.
+fn irma4u_noise() -> Result<Effects, String> {
+    Scenario::load(shipped("models/scenarios/irma4u-noise.toml"))
+        .map(|s| s.effects)
+        .map_err(|e| e.to_string())
 }
 
 /// IPAnema 3's noise: lengths within +-0.5 mm (assumed), lasers within +-0.25 mm
@@ -716,24 +702,24 @@ fn run_case(c: &Case, paths: &Paths, seed: u64) -> Result<Scored, String> {
         Rig::Ipanema3 => &paths.ipanema3,
     };
     let noise = |n| match c.rig {
-        Rig::Irma4u => irma4u_noise(n),
-        Rig::Ipanema3 => ipanema3_noise(n),
+        Rig::Irma4u => irma4u_noise(),
+        Rig::Ipanema3 => Ok(ipanema3_noise(n)),
     };
-    let with = |extra: &[Box<dyn Effect>]| -> Effects {
-        let mut e = noise(n);
+    let with = |extra: &[Box<dyn Effect>]| -> Result<Effects, String> {
+        let mut e = noise(n)?;
         // Each effect round-trips through its file form to be cloned.
         for x in c.effects.iter().chain(extra) {
             let v = serde_json::to_value(x.as_ref()).expect("effect to json");
             e.push(serde_json::from_value(v).expect("effect from json"));
         }
-        e
+        Ok(e)
     };
-    let train = simulate(&robot, st, with(&[]), seed, c.drum, c.name)?;
+    let train = simulate(&robot, st, with(&[])?, seed, c.drum, c.name)?;
     let holdout = match &c.holdout_extra {
         Some(x) => Some(simulate(
             &robot,
             st,
-            with(x),
+            with(x)?,
             seed + 1000,
             c.drum,
             &format!("{} (held out)", c.name),

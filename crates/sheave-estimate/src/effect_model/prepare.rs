@@ -3,7 +3,7 @@
 //! missing tensions").
 
 use super::EffectModel;
-use super::params::{Block, LATENCY_GROUPS};
+use super::params::LATENCY_GROUPS;
 use super::predict::{CableRow, RowEffects};
 use crate::dataset::{Dataset, DatasetError};
 use sheave_effects::ChannelGroup;
@@ -314,10 +314,5 @@ impl Prepared {
             Some(s) => (s.values[row], Some((s.group, s.slopes[row]))),
             None => (data.value(row, col), None),
         }
-    }
-
-    /// The latency block of the layout (for callers forming residual derivatives).
-    pub fn latency_block() -> Block {
-        Block::Latency
     }
 }

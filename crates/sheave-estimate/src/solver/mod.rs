@@ -61,6 +61,18 @@ pub struct Termination {
     pub residual_tolerance: bool,
 }
 
+impl Termination {
+    /// The paper's criteria without the residual-tolerance stop (criterion 4): each
+    /// solve runs to its step and gradient criteria, i.e. to the least-squares
+    /// optimum, for accuracy studies rather than real-time use.
+    pub fn to_optimum() -> Self {
+        Termination {
+            residual_tolerance: false,
+            ..Termination::default()
+        }
+    }
+}
+
 impl Default for Termination {
     fn default() -> Self {
         Termination {
