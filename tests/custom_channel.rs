@@ -8,6 +8,7 @@ mod common_data;
 use common_data::*;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use sheave::estimate::jacobian_check::{Tolerance, check_channel};
 use sheave::prelude::*;
 
 /// Height (world z) of a platform point, column `altimeter`.
@@ -107,25 +108,8 @@ fn user_channel_loads_from_toml_and_is_fused() {
         mount: [0.05, 0.02, -0.1],
     };
     let x = Pose::new(0.1, -0.1, 0.6, 0.05, -0.04, 0.3).to_vector();
-    let mut cache = vec![None; robot.cable_count()];
-    let (_, row) = ch
-        .predict(&mut EvalContext::new(&robot, &x, &mut cache))
-        .unwrap();
-    for k in 0..6 {
-        let h = 1e-6;
-        let (mut xp, mut xm) = (x, x);
-        xp[k] += h;
-        xm[k] -= h;
-        let fp = ch
-            .predict(&mut EvalContext::new(&robot, &xp, &mut cache))
-            .unwrap()
-            .0;
-        let fm = ch
-            .predict(&mut EvalContext::new(&robot, &xm, &mut cache))
-            .unwrap()
-            .0;
-        assert!(((fp - fm) / (2.0 * h) - row[k]).abs() < 1e-7, "d/dx{k}");
-    }
+    let worst = check_channel(&ch, &robot, &x, &Tolerance::default()).unwrap();
+    assert!(worst < 1.0, "{worst}");
 }
 
 #[test]

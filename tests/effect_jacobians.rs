@@ -121,6 +121,7 @@ use sheave::estimate::effect_model::{
     Block, EffectModel, EffectParams, FixedSettings, HomingReference, Layout, RowEffects,
 };
 use sheave::model::FrameAnchor;
+use sheave::model::jacobian_check::{self, Tolerance};
 use sheave::prelude::{PoseVector, Robot, wrap_angle};
 use std::cell::RefCell;
 use std::sync::LazyLock;
@@ -509,40 +510,29 @@ fn pose_rows(
     if !(v.is_finite() && analytic.iter().all(|a| a.is_finite())) {
         return Err(format!("non-finite prediction {v} / row {analytic:?}"));
     }
-    let mut fd = [0.0; 6];
-    for (k, out) in fd.iter_mut().enumerate() {
-        let (mut xp, mut xm) = (*x, *x);
-        xp[k] += H_POSE;
-        xm[k] -= H_POSE;
-        let p = model
-            .predict(b, &xp, row, None)
-            .map_err(|e| e.to_string())?
-            .0;
-        let m = model
-            .predict(b, &xm, row, None)
-            .map_err(|e| e.to_string())?
-            .0;
-        *out = diff(b, p, m) / (xp[k] - xm[k]);
-    }
+    let fd = jacobian_check::central_difference(
+        |y| {
+            model
+                .predict(b, y, row, None)
+                .map(|(v, _)| v)
+                .map_err(|e| e.to_string())
+        },
+        x,
+        H_POSE,
+        is_angle(b),
+    )?;
     Ok((analytic, fd))
 }
 
 /// `Ok` when every component of the pose row matches within the tolerance.
 fn compare_pose(analytic: &[f64; 6], fd: &[f64; 6], noise: f64) -> Result<f64, String> {
-    let norm = analytic.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let tol = noise / H_POSE + RTOL_X * norm;
-    let mut worst = 0.0_f64;
-    for k in 0..6 {
-        let err = (analytic[k] - fd[k]).abs();
-        if err.is_nan() || err > tol {
-            return Err(format!(
-                "pose component {k}: analytic {:.12e}, finite difference {:.12e}, |error| {err:.3e} > tolerance {tol:.3e}\n  analytic {analytic:?}\n  fd       {fd:?}",
-                analytic[k], fd[k]
-            ));
-        }
-        worst = worst.max(err / tol);
-    }
-    Ok(worst)
+    let tolerance = Tolerance {
+        step: H_POSE,
+        atol: noise / H_POSE,
+        rtol: RTOL_X,
+    };
+    jacobian_check::compare(analytic, fd, &tolerance)
+        .map_err(|m| format!("pose {m}\n  analytic {analytic:?}\n  fd       {fd:?}"))
 }
 
 /// Checks the pose row of every channel of a case (with its own sample inputs).

@@ -52,6 +52,7 @@
 use nalgebra::Vector6;
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError, TestError, TestRunner};
+use sheave::model::jacobian_check::{self, Tolerance};
 use sheave::model::{Cable, FrameAnchor, GeometryError, rpy_from_rotation};
 use sheave::prelude::*;
 use std::cell::Cell;
@@ -141,42 +142,27 @@ thread_local! {
     static WORST: Cell<f64> = const { Cell::new(0.0) };
 }
 
+/// The oracle: sheave's public checker ([`sheave::model::jacobian_check`]) with the
+/// step and tolerances of the module docs.
+const TOLERANCE: Tolerance = Tolerance {
+    step: H,
+    atol: ATOL,
+    rtol: RTOL,
+};
+
 /// Central differences of `f` at `x`, differences wrapped to (-pi, pi] for angles.
 fn central_difference(
     f: impl Fn(&PoseVector) -> Result<f64, String>,
     x: &PoseVector,
     angle: bool,
 ) -> Result<[f64; 6], String> {
-    let mut row = [0.0; 6];
-    for (k, out) in row.iter_mut().enumerate() {
-        let (mut xp, mut xm) = (*x, *x);
-        xp[k] += H;
-        xm[k] -= H;
-        let mut df = f(&xp)? - f(&xm)?;
-        if angle {
-            df = wrap_angle(df);
-        }
-        // The step actually taken, after rounding of x +- H.
-        *out = df / (xp[k] - xm[k]);
-    }
-    Ok(row)
+    jacobian_check::central_difference(f, x, H, angle)
 }
 
 /// `Ok` when every component of `analytic` matches `fd` within the tolerance.
 fn compare(analytic: &[f64; 6], fd: &[f64; 6]) -> Result<(), String> {
-    let norm = analytic.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let tol = ATOL + RTOL * norm;
-    let mut worst = 0.0_f64;
-    for k in 0..6 {
-        let err = (analytic[k] - fd[k]).abs();
-        if err.is_nan() || err > tol {
-            return Err(format!(
-                "component {k}: analytic {:.12e}, finite difference {:.12e}, |error| {err:.3e} > tolerance {tol:.3e}\n  analytic row {analytic:?}\n  fd row       {fd:?}",
-                analytic[k], fd[k]
-            ));
-        }
-        worst = worst.max(err / tol);
-    }
+    let worst = jacobian_check::compare(analytic, fd, &TOLERANCE)
+        .map_err(|m| format!("{m}\n  analytic row {analytic:?}\n  fd row       {fd:?}"))?;
     WORST.with(|w| w.set(w.get().max(worst)));
     Ok(())
 }

@@ -13,6 +13,7 @@
 //! | which channels, with which `e_i` | [`channel_set`] (`models/*.toml`) |
 //! | the minimisation | [`solver`] |
 //! | samples, warm starts, figures | [`estimator`], [`dataset`] |
+//! | checking a channel's analytic row | [`jacobian_check`] |
 
 #![deny(missing_docs)]
 
@@ -22,6 +23,7 @@ pub mod dataset;
 pub mod effect_model;
 pub mod error_model;
 pub mod estimator;
+pub mod jacobian_check;
 pub mod solver;
 
 pub use channel::{Channel, EvalContext, EvalError, ResidualKind};

@@ -7,11 +7,13 @@
 //! - [`cable`]: the swivel-pulley model and the point anchor for one cable.
 //! - [`robot`]: the validated robot model.
 //! - [`description`]: the TOML schema of `robots/*.toml` and its validation.
+//! - [`jacobian_check`]: analytic derivatives against central finite differences.
 
 #![deny(missing_docs)]
 
 pub mod cable;
 pub mod description;
+pub mod jacobian_check;
 pub mod pose;
 pub mod robot;
 

@@ -162,6 +162,7 @@ pub fn gravity_terms(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sheave_model::jacobian_check::{Tolerance, central_difference, compare};
     use sheave_model::{PoseFrame, Robot};
 
     fn robots() -> Vec<Robot> {
@@ -203,6 +204,39 @@ mod tests {
         }
     }
 
+    /// Central differences with step 1e-6; gradients to 1e-7 (plus 1e-8 of the
+    /// gradient's norm: gravity's is ~130 N), Hessian rows to 1e-5 (absolute and
+    /// relative to the row).
+    const GRADIENT: Tolerance = Tolerance {
+        step: 1e-6,
+        atol: 1e-7,
+        rtol: 1e-8,
+    };
+    const HESSIAN: Tolerance = Tolerance {
+        step: 1e-6,
+        atol: 1e-5,
+        rtol: 1e-5,
+    };
+
+    /// Checks `value`'s gradient `grad` and Hessian `hess` at `x` by central differences.
+    fn check_second_order(
+        what: &str,
+        x: &PoseVector,
+        value: impl Fn(&PoseVector) -> (f64, Vector6<f64>),
+        grad: &Vector6<f64>,
+        hess: &Matrix6<f64>,
+    ) {
+        let fd =
+            central_difference(|y| Ok::<f64, ()>(value(y).0), x, GRADIENT.step, false).unwrap();
+        compare(grad.as_slice(), &fd, &GRADIENT).unwrap_or_else(|m| panic!("{what} gradient {m}"));
+        for j in 0..6 {
+            let fd = central_difference(|y| Ok::<f64, ()>(value(y).1[j]), x, HESSIAN.step, false)
+                .unwrap();
+            let row: Vec<f64> = hess.row(j).iter().copied().collect();
+            compare(&row, &fd, &HESSIAN).unwrap_or_else(|m| panic!("{what} Hessian row {j} {m}"));
+        }
+    }
+
     #[test]
     fn cable_gradient_and_hessian_match_finite_differences() {
         for robot in robots() {
@@ -210,34 +244,12 @@ mod tests {
             let rd = RotationDerivatives::new(&x);
             for c in &robot.cables {
                 let e = eval_cable(c, &rd).unwrap();
-                let h = 1e-6;
-                for k in 0..6 {
-                    let mut xp = x;
-                    xp[k] += h;
-                    let mut xm = x;
-                    xm[k] -= h;
-                    let ep = eval_cable(c, &RotationDerivatives::new(&xp)).unwrap();
-                    let em = eval_cable(c, &RotationDerivatives::new(&xm)).unwrap();
-                    let g = (ep.state.length - em.state.length) / (2.0 * h);
-                    assert!(
-                        (g - e.gradient[k]).abs() < 1e-7,
-                        "{} cable {} grad {k}",
-                        robot.name,
-                        c.index
-                    );
-                    let hc = (ep.gradient - em.gradient) / (2.0 * h);
-                    for j in 0..6 {
-                        assert!(
-                            (hc[j] - e.hessian[(j, k)]).abs()
-                                < 1e-5 * (1.0 + e.hessian[(j, k)].abs()),
-                            "{} cable {} hess ({j},{k}): fd {} analytic {}",
-                            robot.name,
-                            c.index,
-                            hc[j],
-                            e.hessian[(j, k)]
-                        );
-                    }
-                }
+                let value = |y: &PoseVector| {
+                    let ey = eval_cable(c, &RotationDerivatives::new(y)).unwrap();
+                    (ey.state.length, ey.gradient)
+                };
+                let what = format!("{} cable {}", robot.name, c.index);
+                check_second_order(&what, &x, value, &e.gradient, &e.hessian);
             }
         }
     }
@@ -247,19 +259,10 @@ mod tests {
         let cog = Vector3::new(0.01, -0.02, 0.173);
         let x = PoseVector::new(0.1, 0.2, 0.6, 0.2, -0.1, 0.7);
         let (_, g, hm) = gravity_terms(&RotationDerivatives::new(&x), 13.0, &cog);
-        let h = 1e-6;
-        for k in 0..6 {
-            let mut xp = x;
-            xp[k] += h;
-            let mut xm = x;
-            xm[k] -= h;
-            let (up, gp, _) = gravity_terms(&RotationDerivatives::new(&xp), 13.0, &cog);
-            let (um, gm, _) = gravity_terms(&RotationDerivatives::new(&xm), 13.0, &cog);
-            assert!(((up - um) / (2.0 * h) - g[k]).abs() < 1e-6);
-            let col = (gp - gm) / (2.0 * h);
-            for j in 0..6 {
-                assert!((col[j] - hm[(j, k)]).abs() < 1e-5);
-            }
-        }
+        let value = |y: &PoseVector| {
+            let (u, gy, _) = gravity_terms(&RotationDerivatives::new(y), 13.0, &cog);
+            (u, gy)
+        };
+        check_second_order("gravity", &x, value, &g, &hm);
     }
 }
