@@ -2,7 +2,6 @@
 //! command line. Every error is one line on stderr and exit code 2.
 
 mod bench;
-mod bench_effects;
 mod check;
 mod diagnose;
 mod estimate;
@@ -37,7 +36,8 @@ enum Command {
     FitErrors(fit_errors::FitErrorsArgs),
     /// Simulate a robot along a trajectory and write the dataset (and the truth).
     Simulate(simulate::SimulateArgs),
-    /// Time the pose solvers against the levenberg-marquardt crate.
+    /// Time the pose solvers (the comparison with the levenberg-marquardt crate is
+    /// `cargo run --release -p sheave-bench`).
     Bench(bench::BenchArgs),
     /// Reproduce a paper's experiment on the simulator and print its tables.
     Reproduce(reproduce::ReproduceArgs),

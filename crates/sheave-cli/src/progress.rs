@@ -1,19 +1,4 @@
-//! A progress bar on a terminal, nothing when stderr is piped.
+//! The progress bar of `sheave` (drawn on stderr when it is a terminal): the one of
+//! `sheave_experiments`.
 
-use indicatif::{ProgressBar, ProgressStyle};
-use std::io::IsTerminal;
-
-/// A bar of `len` steps labelled `what`, hidden unless stderr is a terminal.
-pub fn bar(len: u64, what: &str) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({eta})")
-            .expect("static template")
-            .progress_chars("=> "),
-    );
-    pb.set_message(what.to_string());
-    pb
-}
+pub use sheave_experiments::progress::bar;

@@ -1,10 +1,12 @@
-//! `sheave reproduce <paper>`: the papers' experiments, run on the simulator.
+//! `sheave reproduce <paper>`: the papers' experiments, run on the simulator. The
+//! pipelines live in `sheave-experiments`; this front parses the options, calls them
+//! and prints.
 
 pub mod dclm;
 pub mod diagnosis;
 pub mod tension_aware;
 
-use std::path::{Path, PathBuf};
+use sheave_experiments::{Progress, Repo};
 
 /// Which reproduction.
 #[derive(clap::Subcommand, Debug)]
@@ -34,15 +36,11 @@ pub fn run(a: &ReproduceArgs) -> Result<(), String> {
     }
 }
 
-/// Resolves a shipped file: as given if it exists, else relative to the checkout
-/// (so the command works from any folder of the repository).
-pub fn shipped(path: &str) -> PathBuf {
-    let p = Path::new(path);
-    if p.exists() {
-        return p.to_path_buf();
-    }
-    let alt = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path);
-    if alt.exists() { alt } else { p.to_path_buf() }
+/// Where the shipped files are found: as given if they exist, else relative to the
+/// checkout.
+pub fn repo() -> Repo {
+    Repo::at(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."))
 }
+
+/// Progress bars on a terminal's stderr.
+pub const PROGRESS: Progress = Progress::Terminal;

@@ -2,7 +2,7 @@
 //! supported effect alone and for all of them together, on IRMA4U's 11-channel
 //! problem (`docs/effects.md`, "Cost"). Figures are printed, never asserted.
 
-use crate::bench::BenchArgs;
+use super::Options;
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -13,6 +13,7 @@ use sheave_estimate::{
     AnySolver, ChannelSet, EffectModel, Estimator, GaussNewton, Termination, Workspace,
 };
 use sheave_model::{Pose, PoseVector, Robot};
+use std::fmt::Write as _;
 use std::time::Instant;
 
 /// One timed configuration.
@@ -110,8 +111,18 @@ struct Sample {
     x0: PoseVector,
 }
 
+/// The cost of each configuration.
+pub struct EffectCosts {
+    /// Samples per configuration.
+    pub samples: usize,
+    /// Rounds over the samples.
+    pub rounds: usize,
+    /// Per configuration: name, median time per solve (ns), mean iterations.
+    pub results: Vec<(&'static str, f64, f64)>,
+}
+
 /// Runs the effects benchmark.
-pub fn run(args: &BenchArgs) -> Result<(), String> {
+pub fn run(args: &Options) -> Result<EffectCosts, String> {
     let robots = args.robots.clone().unwrap_or_else(|| "robots".into());
     let models = args.models.clone().unwrap_or_else(|| "models".into());
     let robot = Robot::load(robots.join("irma4u.toml")).map_err(|e| e.to_string())?;
@@ -202,28 +213,42 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         let median = times[times.len() / 2];
         results.push((cfg.name, median, iters as f64 / times.len() as f64));
     }
-    let base = results[0].1;
-    if args.json {
-        let v: Vec<_> = results
+    Ok(EffectCosts {
+        samples: n_samples,
+        rounds: args.rounds,
+        results,
+    })
+}
+
+impl EffectCosts {
+    /// The table as text.
+    pub fn text(&self) -> String {
+        let base = self.results[0].1;
+        let mut s = String::new();
+        let _ = writeln!(
+            s,
+            "effect-aware IRMA4U solves (Gauss-Newton, {} samples x {} rounds, noise-free, 1 cm / 0.3 deg start offset):",
+            self.samples, self.rounds
+        );
+        let _ = writeln!(
+            s,
+            "{:<42} {:>10} {:>8} {:>9}",
+            "configuration", "median ns", "iter", "x plain"
+        );
+        for (n, m, i) in &self.results {
+            let _ = writeln!(s, "{n:<42} {m:>10.0} {i:>8.2} {:>9.2}", m / base);
+        }
+        s
+    }
+
+    /// The table as JSON (`{"effects_bench": [...]}`).
+    pub fn json(&self) -> serde_json::Value {
+        let base = self.results[0].1;
+        let v: Vec<_> = self
+            .results
             .iter()
             .map(|(n, m, i)| serde_json::json!({"config": n, "median_ns": m, "iterations": i, "ratio_to_plain": m / base}))
             .collect();
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({"effects_bench": v})).expect("json")
-        );
-        return Ok(());
+        serde_json::json!({"effects_bench": v})
     }
-    println!(
-        "effect-aware IRMA4U solves (Gauss-Newton, {} samples x {} rounds, noise-free, 1 cm / 0.3 deg start offset):",
-        n_samples, args.rounds
-    );
-    println!(
-        "{:<42} {:>10} {:>8} {:>9}",
-        "configuration", "median ns", "iter", "x plain"
-    );
-    for (n, m, i) in &results {
-        println!("{n:<42} {m:>10.0} {i:>8.2} {:>9.2}", m / base);
-    }
-    Ok(())
 }
