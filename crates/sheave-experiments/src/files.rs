@@ -66,28 +66,110 @@ pub fn write_models(
     Ok(())
 }
 
-/// Where the shipped files are: a path is taken as given when it exists (relative to
-/// the current directory), else relative to the repository root.
-#[derive(Clone, Debug)]
+/// What marks a folder as a sheave checkout: the shipped robots and models.
+pub const MARKERS: [&str; 2] = ["robots/irma4u.toml", "models/scenarios"];
+
+/// Where the shipped files are (robots, models, trajectories, docs): a path is taken
+/// as given when it exists (relative to the current directory), else relative to the
+/// checkout's root, found in the current directory or a folder above it, or given
+/// explicitly (`sheave reproduce --repo DIR`).
+#[derive(Clone, Debug, Default)]
 pub struct Repo {
-    /// The repository root (the folder holding `robots/` and `models/`).
-    pub root: PathBuf,
+    /// The checkout's root, when one was found.
+    pub root: Option<PathBuf>,
+}
+
+/// Whether `dir` holds every marker of a checkout.
+fn is_checkout(dir: &Path) -> bool {
+    MARKERS.iter().all(|m| dir.join(m).exists())
 }
 
 impl Repo {
-    /// A repository rooted at `root`.
+    /// A checkout rooted at `root` (not checked).
     pub fn at(root: impl Into<PathBuf>) -> Repo {
-        Repo { root: root.into() }
+        Repo {
+            root: Some(root.into()),
+        }
     }
 
-    /// `path` as given if it exists, else under the root if it exists there, else as
-    /// given (so the error names the path the user wrote).
-    pub fn file(&self, path: &str) -> PathBuf {
+    /// The checkout at `explicit` (an error if it holds no shipped files), else the
+    /// current directory or the nearest folder above it that is one, else none (then
+    /// only paths that exist as given can be read).
+    pub fn discover(explicit: Option<&Path>) -> Result<Repo, String> {
+        if let Some(dir) = explicit {
+            if !is_checkout(dir) {
+                return Err(format!(
+                    "--repo {}: not a sheave checkout (it lacks {}); fix: give the folder holding robots/ and models/",
+                    dir.display(),
+                    MARKERS.join(" or ")
+                ));
+            }
+            return Ok(Repo::at(dir));
+        }
+        let here = std::env::current_dir().ok();
+        let root = here.as_deref().and_then(|h| {
+            h.ancestors()
+                .find(|d| is_checkout(d))
+                .map(Path::to_path_buf)
+        });
+        Ok(Repo { root })
+    }
+
+    /// `path` as given if it exists, else under the root if it exists there; an error
+    /// saying how to fix it otherwise.
+    pub fn file(&self, path: &str) -> Result<PathBuf, String> {
         let p = Path::new(path);
         if p.exists() {
-            return p.to_path_buf();
+            return Ok(p.to_path_buf());
         }
-        let alt = self.root.join(path);
-        if alt.exists() { alt } else { p.to_path_buf() }
+        match &self.root {
+            Some(root) => {
+                let alt = root.join(path);
+                if alt.exists() {
+                    Ok(alt)
+                } else {
+                    Err(format!(
+                        "{path}: no such file here or in the checkout {}; fix: check the path",
+                        root.display()
+                    ))
+                }
+            }
+            None => Err(format!(
+                "{path}: no such file, and neither the current directory nor a folder above it is a sheave checkout (with {}); fix: run from the checkout, pass --repo DIR (the checkout), or give the file's path",
+                MARKERS.join(" and ")
+            )),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_explicit_folder_without_shipped_files_is_refused_with_the_fix() {
+        let dir = std::env::temp_dir().join(format!("sheave-repo-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let e = Repo::discover(Some(&dir)).unwrap_err();
+        assert!(
+            e.contains("not a sheave checkout") && e.contains("fix:"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_missing_file_without_a_checkout_names_the_file_and_the_fix() {
+        let e = Repo::default().file("robots/none.toml").unwrap_err();
+        assert!(
+            e.starts_with("robots/none.toml: ") && e.contains("--repo"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn the_checkout_above_the_crate_is_found() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let r = Repo::at(&root);
+        assert!(r.file("robots/irma4u.toml").unwrap().is_file());
     }
 }

@@ -59,7 +59,12 @@ pub struct Reproduction {
     pub sim_seconds: f64,
     /// Wall-clock time of the whole run (s).
     pub all_seconds: f64,
+    /// The scenario's `name` and `description`.
+    pub scenario: [String; 2],
 }
+
+/// The shipped scenario whose noise envelopes are the paper's Table 1.
+pub const TABLE1_SCENARIO: &str = "irma4u-tension-aware";
 
 /// Where the identified models come from, as their files say.
 const SOURCE: &str = "the simulated training segments";
@@ -136,9 +141,9 @@ fn row(s: &Summary) -> Row {
 /// segments, estimate the odd ones with each model.
 pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, String> {
     let t_all = Instant::now();
-    let robot = Robot::load(repo.file(&a.robot)).map_err(|e| e.to_string())?;
-    let scenario = Scenario::load(repo.file(&a.scenario)).map_err(|e| e.to_string())?;
-    let traj = TrajectorySource::load(repo.file(&a.trajectory)).map_err(|e| e.to_string())?;
+    let robot = Robot::load(repo.file(&a.robot)?).map_err(|e| e.to_string())?;
+    let scenario = Scenario::load(repo.file(&a.scenario)?).map_err(|e| e.to_string())?;
+    let traj = TrajectorySource::load(repo.file(&a.trajectory)?).map_err(|e| e.to_string())?;
     let steps = traj.steps(&robot, a.samples).map_err(|e| e.to_string())?;
     let mut sim = Simulator::new(&robot, &scenario, a.seed).map_err(|e| e.to_string())?;
     let pb = progress.bar(steps.len() as u64, "simulating");
@@ -199,13 +204,14 @@ pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, 
         data,
         sim_seconds,
         all_seconds: t_all.elapsed().as_secs_f64(),
+        scenario: [scenario.name.clone(), scenario.description.clone()],
     })
 }
 
 impl Reproduction {
     /// The tables as text (what `sheave reproduce tension-aware` prints).
     pub fn text(&self) -> String {
-        text_report(
+        let mut s = text_report(
             &self.models,
             &self.results,
             self.data.rows.len(),
@@ -213,6 +219,49 @@ impl Reproduction {
             self.test,
             self.sim_seconds,
             self.all_seconds,
+        );
+        // The provenance of Table 1, after the timing line.
+        let at = s.find("\n\n").map_or(s.len(), |k| k + 1);
+        s.insert_str(at, &self.provenance());
+        s.push_str(&self.headline());
+        s
+    }
+
+    /// What the simulated noise is, and so what Table 1 can show.
+    fn provenance(&self) -> String {
+        let [name, description] = &self.scenario;
+        if name == TABLE1_SCENARIO {
+            format!(
+                "noise: scenario `{name}` injects the paper's Table 1 envelopes (lengths linear, swivels inverse), so the identified Table 1 is a round trip of what was injected, not independent evidence for the paper's figures; Table 2 is the comparison\n"
+            )
+        } else {
+            format!("noise: scenario `{name}` ({description})\n")
+        }
+    }
+
+    /// The paper's headline: the relative reduction of the mean time per solve (and of
+    /// the mean iterations) of the tension-aware models against the standard deviation.
+    fn headline(&self) -> String {
+        let by = |f: fn(&Row) -> f64, k: usize| -> Vec<String> {
+            let base = self.results.first().map_or(f64::NAN, |(_, r)| f(r));
+            self.results
+                .iter()
+                .enumerate()
+                .skip(1)
+                .map(|(j, (kind, r))| {
+                    let paper = PAPER_TABLE2[j].1[k];
+                    format!(
+                        "{kind} {:+.1} % [paper {:+.1} %]",
+                        100.0 * (f(r) - base) / base,
+                        100.0 * (paper - PAPER_TABLE2[0].1[k]) / PAPER_TABLE2[0].1[k]
+                    )
+                })
+                .collect()
+        };
+        format!(
+            "against the standard deviation: mean time per solve {}; mean iterations {}\n",
+            by(|r| r.time_mean_us, 4).join(", "),
+            by(|r| r.iter_mean, 6).join(", ")
         )
     }
 

@@ -2,6 +2,7 @@
 //! Figs. 6-7), and with `--realtime` the 1 ms controller along a moving trajectory
 //! (`sheave_experiments::dclm`, docs/reproductions/dclm.md).
 
+use sheave_experiments::Repo;
 use sheave_experiments::dclm::{Inputs, run as reproduce};
 use std::path::Path;
 
@@ -54,7 +55,7 @@ pub struct Args {
 }
 
 /// Runs the reproduction and prints its tables (or JSON).
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, repo: &Repo) -> Result<(), String> {
     let inputs = Inputs {
         robot: a.robot.clone(),
         scenario: a.scenario.clone(),
@@ -69,7 +70,7 @@ pub fn run(a: &Args) -> Result<(), String> {
         seed: a.seed,
         realtime: a.realtime,
     };
-    let r = reproduce(&inputs, &super::repo(), super::PROGRESS)?;
+    let r = reproduce(&inputs, repo, super::PROGRESS)?;
     if let Some(dir) = &a.out {
         r.write(Path::new(dir))?;
     }

@@ -1,6 +1,7 @@
 //! `sheave reproduce diagnosis`: the sim-to-real gap diagnosis (docs/diagnosis.md)
 //! checked on logs whose effect it is never told (`sheave_experiments::diagnosis`).
 
+use sheave_experiments::Repo;
 use sheave_experiments::diagnosis::{Inputs, run as suite};
 
 /// Arguments of `sheave reproduce diagnosis`.
@@ -22,17 +23,16 @@ pub struct Args {
 }
 
 /// Runs the suite and prints its table (or JSON).
-pub fn run(a: &Args) -> Result<(), String> {
-    let repo = super::repo();
+pub fn run(a: &Args, repo: &Repo) -> Result<(), String> {
     let s = suite(
         &Inputs {
             quick: a.quick,
             seed: a.seed,
         },
-        &repo,
+        repo,
     )?;
     if a.write_doc {
-        s.write_doc(&repo.file("docs/diagnosis.md"))?;
+        s.write_doc(&repo.file("docs/diagnosis.md")?)?;
     }
     if a.json {
         println!("{}", serde_json::to_string_pretty(&s.json()).expect("json"));

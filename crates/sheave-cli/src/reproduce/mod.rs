@@ -25,21 +25,21 @@ pub struct ReproduceArgs {
     #[command(subcommand)]
     /// The paper.
     pub paper: Paper,
+    /// The sheave checkout whose robots/, models/ and docs/ the reproduction reads
+    /// (default: the current directory or the nearest folder above it holding them).
+    /// Files given as paths that exist are read as given.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub repo: Option<std::path::PathBuf>,
 }
 
 /// Runs the subcommand.
 pub fn run(a: &ReproduceArgs) -> Result<(), String> {
+    let repo = Repo::discover(a.repo.as_deref())?;
     match &a.paper {
-        Paper::TensionAware(x) => tension_aware::run(x),
-        Paper::Dclm(x) => dclm::run(x),
-        Paper::Diagnosis(x) => diagnosis::run(x),
+        Paper::TensionAware(x) => tension_aware::run(x, &repo),
+        Paper::Dclm(x) => dclm::run(x, &repo),
+        Paper::Diagnosis(x) => diagnosis::run(x, &repo),
     }
-}
-
-/// Where the shipped files are found: as given if they exist, else relative to the
-/// checkout.
-pub fn repo() -> Repo {
-    Repo::at(std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../.."))
 }
 
 /// Progress bars on a terminal's stderr.

@@ -1,6 +1,7 @@
 //! `sheave reproduce tension-aware`: the tension-aware paper's experiment on IRMA4U
 //! (`sheave_experiments::tension_aware`, docs/reproductions/tension-aware.md).
 
+use sheave_experiments::Repo;
 use sheave_experiments::tension_aware::{Inputs, run as reproduce};
 use std::path::Path;
 
@@ -31,7 +32,7 @@ pub struct Args {
 }
 
 /// Runs the reproduction and prints its tables (or JSON).
-pub fn run(a: &Args) -> Result<(), String> {
+pub fn run(a: &Args, repo: &Repo) -> Result<(), String> {
     let inputs = Inputs {
         robot: a.robot.clone(),
         scenario: a.scenario.clone(),
@@ -39,7 +40,7 @@ pub fn run(a: &Args) -> Result<(), String> {
         samples: a.samples,
         seed: a.seed,
     };
-    let r = reproduce(&inputs, &super::repo(), super::PROGRESS)?;
+    let r = reproduce(&inputs, repo, super::PROGRESS)?;
     if let Some(dir) = &a.out {
         r.write(Path::new(dir))?;
     }

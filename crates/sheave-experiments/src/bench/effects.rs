@@ -123,11 +123,10 @@ pub struct EffectCosts {
 
 /// Runs the effects benchmark.
 pub fn run(args: &Options) -> Result<EffectCosts, String> {
-    let robots = args.robots.clone().unwrap_or_else(|| "robots".into());
-    let models = args.models.clone().unwrap_or_else(|| "models".into());
-    let robot = Robot::load(robots.join("irma4u.toml")).map_err(|e| e.to_string())?;
-    let set =
-        ChannelSet::load(models.join("irma4u-constant.toml"), &robot).map_err(|e| e.to_string())?;
+    let robot_path = super::resolve(&args.robots, "robots", "irma4u.toml", "--robots")?;
+    let model_path = super::resolve(&args.models, "models", "irma4u-constant.toml", "--models")?;
+    let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
+    let set = ChannelSet::load(&model_path, &robot).map_err(|e| e.to_string())?;
     let n_samples = args.samples.clamp(1, 100_000);
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let truths: Vec<PoseVector> = (0..n_samples)
@@ -159,8 +158,7 @@ pub fn run(args: &Options) -> Result<EffectCosts, String> {
         .collect();
     let mut results = Vec::new();
     for cfg in configs(&robot)? {
-        let fresh = ChannelSet::load(models.join("irma4u-constant.toml"), &robot)
-            .map_err(|e| e.to_string())?;
+        let fresh = ChannelSet::load(&model_path, &robot).map_err(|e| e.to_string())?;
         let mut est = Estimator::with_solver(robot.clone(), fresh, solver);
         let builtins: Vec<_> = set
             .specs

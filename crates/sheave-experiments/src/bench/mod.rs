@@ -212,7 +212,7 @@ pub fn count(opts: &Options, what: &str) -> Result<String, String> {
 }
 
 /// The file `file` in `dir` (the `flag` option), or by default in `./default`, else
-/// in the checkout's `default/`.
+/// in `default/` of the sheave checkout at or above the current directory.
 pub fn resolve(
     dir: &Option<PathBuf>,
     default: &str,
@@ -237,20 +237,15 @@ pub fn resolve(
             if here.is_file() {
                 return Ok(here);
             }
-            let there = Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("../..")
-                .join(default)
-                .join(file);
-            if there.is_file() {
-                Ok(there.canonicalize().unwrap_or(there))
-            } else {
-                Err(format!(
-                    "bench: {file} is neither in ./{default} nor in {}; run from the checkout or pass {flag} DIR",
-                    there
-                        .parent()
-                        .map(|p| p.display().to_string())
+            let root = crate::files::Repo::discover(None)?.root;
+            let there = root.as_ref().map(|r| r.join(default).join(file));
+            match there {
+                Some(p) if p.is_file() => Ok(p.canonicalize().unwrap_or(p)),
+                _ => Err(format!(
+                    "bench: {file} is neither in ./{default} nor in a sheave checkout at or above the current directory{}; run from the checkout or pass {flag} DIR",
+                    root.map(|r| format!(" ({} has none)", r.join(default).display()))
                         .unwrap_or_default()
-                ))
+                )),
             }
         }
     }
@@ -264,4 +259,35 @@ pub fn load_average() -> Option<f64> {
         .next()?
         .parse()
         .ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn opts(samples: usize, rounds: usize) -> Options {
+        Options {
+            samples,
+            robots: None,
+            models: None,
+            rounds,
+            noise: 1.0,
+            seed: 1,
+        }
+    }
+
+    #[test]
+    fn the_default_size_fits_and_a_huge_one_is_refused_with_its_figure() {
+        assert!(opts(1000, 30).validate().is_ok());
+        let e = opts(usize::MAX, 30).validate().unwrap_err();
+        assert!(e.contains("needs about") && e.contains("fix:"), "{e}");
+        assert!(opts(0, 30).validate().is_err());
+    }
+
+    #[test]
+    fn bytes_read_for_people() {
+        assert_eq!(bytes(10.4e6), "10.4 MB");
+        assert_eq!(bytes(8.4e15), "8.4 PB");
+        assert_eq!(bytes(2.0e30), "2.0e30 B");
+    }
 }

@@ -183,10 +183,10 @@ fn grid_run(c: &Common<'_>, scenario: &Scenario, label: &str) -> Result<RunOut, 
 /// [`Inputs::realtime`]) the real-time runs.
 pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, String> {
     let t_all = Instant::now();
-    let robot = Robot::load(repo.file(&a.robot)).map_err(|e| e.to_string())?;
-    let sc = Scenario::load(repo.file(&a.scenario)).map_err(|e| e.to_string())?;
-    let sc_pl = Scenario::load(repo.file(&a.scenario_payload)).map_err(|e| e.to_string())?;
-    let traj = TrajectorySource::load(repo.file(&a.trajectory)).map_err(|e| e.to_string())?;
+    let robot = Robot::load(repo.file(&a.robot)?).map_err(|e| e.to_string())?;
+    let sc = Scenario::load(repo.file(&a.scenario)?).map_err(|e| e.to_string())?;
+    let sc_pl = Scenario::load(repo.file(&a.scenario_payload)?).map_err(|e| e.to_string())?;
+    let traj = TrajectorySource::load(repo.file(&a.trajectory)?).map_err(|e| e.to_string())?;
     let mut plan =
         GridPlan::from_trajectory(&traj, a.settle, a.sim_step).map_err(|e| e.to_string())?;
     if let Some(n) = a.poses {

@@ -67,7 +67,7 @@ pub(crate) const END: &str = "<!-- reproduce-diagnosis:end -->";
 /// IRMA4U's noise: the effects of the shipped `models/scenarios/irma4u-noise.toml`
 /// (the worked example of docs/effects.md), read from the file.
 fn irma4u_noise(repo: &Repo) -> Result<Effects, String> {
-    Scenario::load(repo.file("models/scenarios/irma4u-noise.toml"))
+    Scenario::load(repo.file("models/scenarios/irma4u-noise.toml")?)
         .map(|s| s.effects)
         .map_err(|e| e.to_string())
 }
@@ -100,7 +100,7 @@ fn steps(rig: Rig, robot: &Robot, samples: usize, repo: &Repo) -> Result<Vec<Ste
     match rig {
         Rig::Irma4u => {
             let path = "models/trajectories/irma4u-scan.toml";
-            TrajectorySource::load(repo.file(path))
+            TrajectorySource::load(repo.file(path)?)
                 .and_then(|t| t.steps(robot, Some(samples)))
                 .map_err(|e| e.to_string())
         }
@@ -142,7 +142,7 @@ fn robot_of(rig: Rig, repo: &Repo) -> Result<(Robot, &'static str), String> {
         Rig::Ipanema3 => ("robots/ipanema3.toml", "IPAnema 3"),
     };
     Ok((
-        Robot::load(repo.file(file)).map_err(|e| e.to_string())?,
+        Robot::load(repo.file(file)?).map_err(|e| e.to_string())?,
         name,
     ))
 }
