@@ -16,7 +16,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub json: bool,
     /// Random poses per robot; every solver solves each from the same start.
-    #[arg(long, default_value_t = 1000)]
+    #[arg(long, default_value_t = 1000, value_parser = bench::parse_count)]
     pub samples: usize,
     /// Directory holding irma4u.toml and ipanema3.toml (default: ./robots, else the
     /// checkout's robots/).
@@ -27,7 +27,7 @@ pub struct BenchArgs {
     #[arg(long)]
     pub models: Option<PathBuf>,
     /// Timed passes over all samples, the solvers interleaved.
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, default_value_t = 30, value_parser = bench::parse_count)]
     pub rounds: usize,
     /// Measurement noise in units of each channel's expected error e_i (0: noise-free).
     #[arg(long, default_value_t = 1.0)]

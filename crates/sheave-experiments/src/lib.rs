@@ -11,7 +11,7 @@
 //!   docs/reproductions/dclm.md.
 //! - [`diagnosis`]: the sim-to-real gap diagnosis scored on simulated logs whose
 //!   effects it is never told; docs/diagnosis.md.
-//! - [`bench`]: sheave's own solver timings and the cost of effect-aware estimation,
+//! - [`bench`](mod@bench): sheave's own solver timings and the cost of effect-aware estimation,
 //!   and the harness the peer comparison (crates/sheave-bench) builds on.
 //!
 //! Progress is drawn only on stderr and only when asked ([`progress::Progress`]).

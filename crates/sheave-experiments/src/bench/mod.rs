@@ -124,6 +124,24 @@ impl Options {
     }
 }
 
+/// A count option (`--samples`, `--rounds`): a whole number, also written in
+/// scientific notation (`1e6`), so that a size that does not fit is refused by
+/// [`Options::validate`] with the memory it would need rather than by the parser.
+pub fn parse_count(s: &str) -> Result<usize, String> {
+    if let Ok(n) = s.parse::<usize>() {
+        return Ok(n);
+    }
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < usize::MAX as f64 => {
+            Ok(v as usize)
+        }
+        _ => Err(format!(
+            "`{s}` is not a whole number of at most {}; give e.g. 1000 or 1e3",
+            usize::MAX
+        )),
+    }
+}
+
 /// `b` bytes for people (MB, GB, TB, ...).
 fn bytes(b: f64) -> String {
     let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
@@ -282,6 +300,14 @@ mod tests {
         let e = opts(usize::MAX, 30).validate().unwrap_err();
         assert!(e.contains("needs about") && e.contains("fix:"), "{e}");
         assert!(opts(0, 30).validate().is_err());
+    }
+
+    #[test]
+    fn counts_read_in_scientific_notation() {
+        assert_eq!(parse_count("1000"), Ok(1000));
+        assert_eq!(parse_count("1e12"), Ok(1_000_000_000_000));
+        assert!(parse_count("1.5").is_err() && parse_count("-1").is_err());
+        assert!(parse_count("1e300").is_err() && parse_count("x").is_err());
     }
 
     #[test]
