@@ -1,10 +1,12 @@
-//! `sheave reproduce <paper>`: the papers' experiments, run on the simulator.
+//! `sheave reproduce <paper>`: the papers' experiments, run on the simulator. The
+//! pipelines live in `sheave-experiments`; this front parses the options, calls them
+//! and prints.
 
 pub mod dclm;
 pub mod diagnosis;
 pub mod tension_aware;
 
-use std::path::{Path, PathBuf};
+use sheave_experiments::{Progress, Repo};
 
 /// Which reproduction.
 #[derive(clap::Subcommand, Debug)]
@@ -23,26 +25,22 @@ pub struct ReproduceArgs {
     #[command(subcommand)]
     /// The paper.
     pub paper: Paper,
+    /// The sheave checkout whose robots/, models/ and docs/ the reproduction reads
+    /// (default: the current directory or the nearest folder above it holding them).
+    /// Files given as paths that exist are read as given.
+    #[arg(long, global = true, value_name = "DIR")]
+    pub repo: Option<std::path::PathBuf>,
 }
 
 /// Runs the subcommand.
 pub fn run(a: &ReproduceArgs) -> Result<(), String> {
+    let repo = Repo::discover(a.repo.as_deref())?;
     match &a.paper {
-        Paper::TensionAware(x) => tension_aware::run(x),
-        Paper::Dclm(x) => dclm::run(x),
-        Paper::Diagnosis(x) => diagnosis::run(x),
+        Paper::TensionAware(x) => tension_aware::run(x, &repo),
+        Paper::Dclm(x) => dclm::run(x, &repo),
+        Paper::Diagnosis(x) => diagnosis::run(x, &repo),
     }
 }
 
-/// Resolves a shipped file: as given if it exists, else relative to the checkout
-/// (so the command works from any folder of the repository).
-pub fn shipped(path: &str) -> PathBuf {
-    let p = Path::new(path);
-    if p.exists() {
-        return p.to_path_buf();
-    }
-    let alt = Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(path);
-    if alt.exists() { alt } else { p.to_path_buf() }
-}
+/// Progress bars on a terminal's stderr.
+pub const PROGRESS: Progress = Progress::Terminal;
