@@ -1,10 +1,14 @@
 //! `sheave check ROBOT [--json] [--pose ...] [--effects E [--time T]]`.
 
+use nalgebra::{Matrix6, SymmetricEigen};
 use serde_json::json;
 use sheave_estimate::EffectModel;
 use sheave_estimate::channel::Builtin;
 use sheave_estimate::effect_model::{RowEffects, static_tensions};
-use sheave_model::{FrameAnchor, Pose, Robot};
+use sheave_model::description::limits::{MAX_ANGLE, MAX_COORDINATE};
+use sheave_model::{CABLE_CLEARANCE, CablePair, FrameAnchor, Pose, PoseVector, Robot, RobotClass};
+use sheave_sim::kinematics::{RotationDerivatives, eval_cable, gravity_terms};
+use sheave_sim::statics::{Machine, inverse_geometrico_static, tension_distribution};
 
 /// Arguments of `sheave check`.
 #[derive(clap::Args, Debug)]
@@ -108,7 +112,188 @@ pub fn parse_pose(s: &str) -> Result<Pose, String> {
             }
         };
     }
+    for (k, name) in ["x", "y", "z", "roll", "pitch", "yaw"].iter().enumerate() {
+        let (max, unit) = if k < 3 {
+            (MAX_COORDINATE, "m")
+        } else {
+            (MAX_ANGLE, "rad")
+        };
+        if x[k].abs() > max {
+            return Err(format!(
+                "--pose {name} = {:e} {unit} is outside the plausible range -{max} to {max} {unit}; give a pose near the robot (docs/robots.md lists the ranges)",
+                x[k]
+            ));
+        }
+    }
     Ok(Pose::new(x[0], x[1], x[2], x[3], x[4], x[5]))
+}
+
+/// The physical sanity of the robot at one pose (`docs/robots.md`, "What `sheave
+/// check` reports"): tensions holding the platform's weight, the stiffness's weakest
+/// direction and the closest pair of cables.
+struct Sanity {
+    /// Under-actuated robots: the equilibrium pose for the actuated coordinates.
+    equilibrium: Option<PoseVector>,
+    /// Tensions holding the platform's weight (N), when found.
+    tensions: Option<Vec<f64>>,
+    /// Smallest and largest stiffness eigenvalues and the weakest coordinate.
+    stiffness: Option<Stiffness>,
+    /// Every pair of cables, closest first.
+    pairs: Vec<CablePair>,
+    /// Problems found, one sentence each.
+    warnings: Vec<String>,
+}
+
+/// The stiffness matrix's extreme eigenvalues (pose coordinates, m and rad).
+struct Stiffness {
+    smallest: f64,
+    largest: f64,
+    /// The coordinate with the largest share of the smallest eigenvalue's eigenvector.
+    weakest: usize,
+}
+
+const COORD: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+/// Unit of a stiffness eigenvalue whose eigenvector is dominated by coordinate `k`.
+fn stiffness_unit(k: usize) -> &'static str {
+    if k < 3 { "N/m" } else { "N m/rad" }
+}
+
+/// Below this fraction of the largest eigenvalue, the stiffness counts as near zero
+/// in the weakest direction. Assumed: the shipped robots' ratios are 2.7e-4 (IRMA4U's
+/// gravity-held pitch) to 0.17, and a platform whose anchors are 10 um apart has 3.5e-8
+/// in yaw. The eigenvalues mix N/m and N m/rad, so the ratio is a screen, not a law.
+const STIFFNESS_RATIO: f64 = 1e-6;
+
+/// Stiffness `K = d2U/dzeta2` of the platform at `x` with tensions `tau`: gravity's
+/// Hessian, each cable's geometric term `tau_i d2l_i/dzeta2` and its elastic term
+/// `(EA_i / l_i) dl_i/dzeta dl_i/dzeta^T` (`docs/kinematics.md`, "Stiffness").
+fn stiffness(robot: &Robot, x: &PoseVector, tau: &[f64]) -> Option<Stiffness> {
+    let rd = RotationDerivatives::new(x);
+    let (_, _, gh) = gravity_terms(&rd, robot.platform.mass, &robot.platform.center_of_gravity);
+    let mut k: Matrix6<f64> = gh;
+    for (c, t) in robot.cables.iter().zip(tau) {
+        let e = eval_cable(c, &rd).ok()?;
+        k += e.hessian * *t + e.gradient * e.gradient.transpose() * (c.stiffness / e.state.length);
+    }
+    let k = (k + k.transpose()) * 0.5;
+    if !k.iter().all(|v| v.is_finite()) {
+        return None;
+    }
+    let eig = SymmetricEigen::new(k);
+    let (mut lo, mut hi) = (0, 0);
+    for i in 1..6 {
+        if eig.eigenvalues[i] < eig.eigenvalues[lo] {
+            lo = i;
+        }
+        if eig.eigenvalues[i] > eig.eigenvalues[hi] {
+            hi = i;
+        }
+    }
+    let v = eig.eigenvectors.column(lo);
+    let weakest = (0..6).max_by(|&a, &b| v[a].abs().total_cmp(&v[b].abs()))?;
+    Some(Stiffness {
+        smallest: eig.eigenvalues[lo],
+        largest: eig.eigenvalues[hi],
+        weakest,
+    })
+}
+
+/// Checks the tensions, stiffness and cable clearances at `pose`.
+fn sanity(robot: &Robot, pose: &Pose) -> Result<Sanity, String> {
+    let mut warnings = Vec::new();
+    let x = pose.to_vector();
+    let mut equilibrium = None;
+    let machine = Machine::elastic(robot);
+    let tensions = if robot.class() == RobotClass::UnderActuated {
+        match inverse_geometrico_static(&Machine::rigid(robot), &x, &robot.actuated) {
+            Ok((xe, tau, _)) => {
+                equilibrium = Some(xe);
+                Some(tau)
+            }
+            Err(e) => {
+                warnings.push(format!(
+                    "no static equilibrium for the actuated coordinates of this pose: {e}"
+                ));
+                None
+            }
+        }
+    } else {
+        match tension_distribution(&machine, &x, None) {
+            Ok(tau) => Some(tau),
+            Err(e) => {
+                warnings.push(format!(
+                    "the cables cannot hold the platform's weight at this pose: {e}"
+                ));
+                None
+            }
+        }
+    };
+    if let Some(tau) = &tensions {
+        for (c, t) in robot.cables.iter().zip(tau) {
+            if *t < c.tension_min - 1e-9 || *t > c.tension_max + 1e-9 {
+                warnings.push(format!(
+                    "cable {} needs {t:.3} N to hold the platform, outside its limits {}..{} N",
+                    c.index, c.tension_min, c.tension_max
+                ));
+            }
+        }
+    }
+    let at = equilibrium.unwrap_or(x);
+    // Without a feasible distribution, the stiffness uses the least-squares tensions
+    // clamped at zero (an estimate, said so in docs/robots.md).
+    let tau_k = match &tensions {
+        Some(t) => t.clone(),
+        None => static_tensions(robot, &at, None)
+            .map_err(|e| format!("at the pose: {e}; choose a pose inside the workspace"))?,
+    };
+    let stiffness = stiffness(robot, &at, &tau_k);
+    match &stiffness {
+        Some(s) if s.smallest <= STIFFNESS_RATIO * s.largest.abs() => {
+            let what = if s.smallest < -STIFFNESS_RATIO * s.largest.abs() {
+                "negative"
+            } else {
+                "near zero"
+            };
+            warnings.push(format!(
+                "the stiffness is {what} in the direction of {} (smallest eigenvalue {:.3e} {}, {:.1e} of the largest): the platform is barely held or unstable there, the robot is (nearly) singular at this pose; spread the platform anchors or change the pose",
+                COORD[s.weakest],
+                s.smallest,
+                stiffness_unit(s.weakest),
+                s.smallest / s.largest.abs()
+            ));
+        }
+        Some(_) => {}
+        None => warnings.push("the stiffness matrix is not finite at this pose".into()),
+    }
+    let pairs = robot
+        .cable_pairs(&Pose::from_vector(&at))
+        .map_err(|e| format!("at the pose: {e}; choose a pose inside the workspace"))?;
+    for p in &pairs {
+        if p.interferes(CABLE_CLEARANCE) {
+            let how = if p.shared_end {
+                "run along one line from their shared anchor".to_string()
+            } else if p.distance < 1e-6 {
+                "intersect".to_string()
+            } else {
+                format!(
+                    "come within {} m of each other (clearance {CABLE_CLEARANCE} m)",
+                    metres(p.distance)
+                )
+            };
+            warnings.push(format!(
+                "cables {} and {} {how} at this pose: they interfere",
+                p.first, p.second
+            ));
+        }
+    }
+    Ok(Sanity {
+        equilibrium,
+        tensions,
+        stiffness,
+        pairs,
+        warnings,
+    })
 }
 
 /// Runs the subcommand.
@@ -125,6 +310,20 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             pose.to_vector().as_slice()
         )
     })?;
+    let finite = states.iter().all(|s| {
+        s.length.is_finite()
+            && s.straight_length.is_finite()
+            && s.wrap_angle.is_finite()
+            && s.swivel_angle.is_none_or(f64::is_finite)
+    });
+    if !finite {
+        return Err(format!(
+            "{}: at pose {:?}: the cable geometry is not finite; choose a pose inside the workspace",
+            a.robot,
+            pose.to_vector().as_slice()
+        ));
+    }
+    let sanity = sanity(&robot, &pose).map_err(|e| format!("{}: {e}", a.robot))?;
     if a.json {
         let cables: Vec<_> = robot
             .cables
@@ -164,11 +363,21 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             "actuated": robot.actuated.iter().map(|c| c.name()).collect::<Vec<_>>(),
             "pose": pose.to_vector().as_slice(),
             "cable": cables,
+            "statics": statics_json(&sanity),
+            "warnings": sanity.warnings,
         });
         println!("{}", serde_json::to_string_pretty(&out).expect("json"));
         return Ok(());
     }
-    println!("{}: {} is valid", a.robot, robot.name);
+    match sanity.warnings.len() {
+        0 => println!("{}: {} is valid", a.robot, robot.name),
+        k => println!(
+            "{}: {} is a valid file, with {k} warning{} at this pose (below)",
+            a.robot,
+            robot.name,
+            if k == 1 { "" } else { "s" }
+        ),
+    }
     println!(
         "class: {} ({} cables, 6 DoF)",
         robot.class(),
@@ -207,6 +416,7 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             c.index, kind, s.length, sw, s.wrap_angle
         );
     }
+    print_statics(&robot, &sanity);
     if let Some(path) = &a.effects {
         let (ch, notes) = effect_changes(&robot, path, &pose, a.time)?;
         println!(
@@ -231,4 +441,76 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
         }
     }
     Ok(())
+}
+
+/// A distance for people: four decimals, or two significant digits below 0.1 mm.
+fn metres(d: f64) -> String {
+    if d >= 1e-4 || d == 0.0 {
+        format!("{d:.4}")
+    } else {
+        format!("{d:.1e}")
+    }
+}
+
+/// The statics section of the text report.
+fn print_statics(robot: &Robot, s: &Sanity) {
+    println!("statics at this pose:");
+    if let Some(xe) = &s.equilibrium {
+        let free: Vec<String> = (0..6)
+            .filter(|k| !robot.actuated.iter().any(|c| c.index() == *k))
+            .map(|k| format!("{} = {:.5} rad", COORD[k], xe[k]))
+            .collect();
+        println!(
+            "  static equilibrium for the actuated coordinates: {}",
+            free.join(", ")
+        );
+    }
+    match &s.tensions {
+        Some(t) => println!(
+            "  tensions holding the platform (N): {}",
+            t.iter()
+                .map(|v| format!("{v:.3}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        ),
+        None => println!("  tensions holding the platform: none within the limits"),
+    }
+    if let Some(k) = &s.stiffness {
+        println!(
+            "  stiffness: smallest eigenvalue {:.4e} (weakest direction: {}, {}), largest {:.4e}",
+            k.smallest,
+            COORD[k.weakest],
+            stiffness_unit(k.weakest),
+            k.largest
+        );
+    }
+    if let Some(p) = s.pairs.iter().find(|p| !p.shared_end) {
+        println!(
+            "  closest cables: {} and {}, {} m apart (interference below {CABLE_CLEARANCE} m)",
+            p.first,
+            p.second,
+            metres(p.distance)
+        );
+    }
+    for w in &s.warnings {
+        println!("warning: {w}");
+    }
+}
+
+/// The statics section of the JSON report.
+fn statics_json(s: &Sanity) -> serde_json::Value {
+    json!({
+        "equilibrium_pose": s.equilibrium.map(|x| x.as_slice().to_vec()),
+        "tensions": s.tensions,
+        "stiffness": s.stiffness.as_ref().map(|k| json!({
+            "smallest_eigenvalue": k.smallest,
+            "largest_eigenvalue": k.largest,
+            "weakest_direction": COORD[k.weakest],
+        })),
+        "closest_cables": s.pairs.iter().find(|p| !p.shared_end).map(|p| json!({
+            "cables": [p.first, p.second],
+            "distance": p.distance,
+        })),
+        "clearance": CABLE_CLEARANCE,
+    })
 }

@@ -7,16 +7,19 @@
 //! - [`cable`]: the swivel-pulley model and the point anchor for one cable.
 //! - [`robot`]: the validated robot model.
 //! - [`description`]: the TOML schema of `robots/*.toml` and its validation.
+//! - [`interference`]: the closest approach of every pair of cables at a pose.
 
 #![deny(missing_docs)]
 
 pub mod cable;
 pub mod description;
+pub mod interference;
 pub mod pose;
 pub mod robot;
 
 pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
 pub use description::DescriptionError;
+pub use interference::{CABLE_CLEARANCE, CablePair};
 pub use pose::{
     Pose, PoseFrame, PoseVector, rotation_angle, rotation_rpy, rpy_from_rotation, wrap_angle,
 };
