@@ -38,13 +38,19 @@ struct Change {
     effect: f64,
 }
 
+/// What an effects file changes at a pose, and its notes.
+struct EffectChanges {
+    readings: Vec<Change>,
+    notes: Vec<String>,
+}
+
 /// What the effects of `path` change in every built-in reading at `pose`.
 fn effect_changes(
     robot: &Robot,
     path: &str,
     pose: &Pose,
     time: f64,
-) -> Result<(Vec<Change>, Vec<String>), String> {
+) -> Result<EffectChanges, String> {
     let model = EffectModel::load(robot, path).map_err(|e| e.to_string())?;
     let nominal = EffectModel::nominal(robot).map_err(|e| e.to_string())?;
     let x = pose.to_vector();
@@ -88,7 +94,10 @@ fn effect_changes(
             effect: at(&model)?,
         });
     }
-    Ok((out, model.notes().to_vec()))
+    Ok(EffectChanges {
+        readings: out,
+        notes: model.notes().to_vec(),
+    })
 }
 
 /// Parses `x,y,z,roll,pitch,yaw`.
@@ -344,7 +353,10 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             .collect();
         let effects = match &a.effects {
             Some(path) => {
-                let (ch, notes) = effect_changes(&robot, path, &pose, a.time)?;
+                let EffectChanges {
+                    readings: ch,
+                    notes,
+                } = effect_changes(&robot, path, &pose, a.time)?;
                 json!({
                     "file": path,
                     "readings": ch.iter().map(|c| json!({"signal": c.signal, "nominal": c.nominal, "with_effects": c.effect, "change": c.effect - c.nominal})).collect::<Vec<_>>(),
@@ -418,7 +430,10 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
     }
     print_statics(&robot, &sanity);
     if let Some(path) = &a.effects {
-        let (ch, notes) = effect_changes(&robot, path, &pose, a.time)?;
+        let EffectChanges {
+            readings: ch,
+            notes,
+        } = effect_changes(&robot, path, &pose, a.time)?;
         println!(
             "effects of {path} at this pose (nominal static tensions, t = {} s):",
             a.time

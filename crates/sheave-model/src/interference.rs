@@ -24,6 +24,15 @@ pub const CABLE_CLEARANCE: f64 = 0.01;
 /// Assumed.
 pub const COLLINEAR_ANGLE: f64 = 1e-6;
 
+/// The straight part of one cable at a pose (m, world frame).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CableSegment {
+    /// Exit point B: the pulley's tangent point, or a point anchor's position.
+    pub exit: Vector3<f64>,
+    /// Platform anchor A.
+    pub anchor: Vector3<f64>,
+}
+
 /// Two cables' closest approach at a pose.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CablePair {
@@ -97,17 +106,17 @@ pub fn segment_distance(
 }
 
 impl Robot {
-    /// The straight segment `(B, A)` of every cable at `pose` (m, world frame).
-    pub fn cable_segments(
-        &self,
-        pose: &Pose,
-    ) -> Result<Vec<(Vector3<f64>, Vector3<f64>)>, GeometryError> {
+    /// The straight segment B-A of every cable at `pose`, in index order.
+    pub fn cable_segments(&self, pose: &Pose) -> Result<Vec<CableSegment>, GeometryError> {
         let frame = PoseFrame::new(&pose.to_vector());
         self.cables
             .iter()
             .map(|c| {
                 let (a, _) = frame.point(&c.platform_anchor);
-                c.anchor.evaluate(&a, c.index).map(|s| (s.exit_point, a))
+                c.anchor.evaluate(&a, c.index).map(|s| CableSegment {
+                    exit: s.exit_point,
+                    anchor: a,
+                })
             })
             .collect()
     }
@@ -116,8 +125,9 @@ impl Robot {
     pub fn cable_pairs(&self, pose: &Pose) -> Result<Vec<CablePair>, GeometryError> {
         let seg = self.cable_segments(pose)?;
         let mut out = Vec::new();
-        for (i, (b1, a1)) in seg.iter().enumerate() {
-            for (j, (b2, a2)) in seg.iter().enumerate().skip(i + 1) {
+        for (i, s1) in seg.iter().enumerate() {
+            for (j, s2) in seg.iter().enumerate().skip(i + 1) {
+                let (b1, a1, b2, a2) = (&s1.exit, &s1.anchor, &s2.exit, &s2.anchor);
                 let distance = segment_distance(b1, a1, b2, a2);
                 // A shared end: the two other ends seen from it.
                 let shared = [(b1, a1, b2, a2), (a1, b1, a2, b2)]

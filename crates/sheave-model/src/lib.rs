@@ -19,7 +19,7 @@ pub mod robot;
 
 pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
 pub use description::DescriptionError;
-pub use interference::{CABLE_CLEARANCE, CablePair};
+pub use interference::{CABLE_CLEARANCE, CablePair, CableSegment};
 pub use pose::{
     Pose, PoseFrame, PoseVector, rotation_angle, rotation_rpy, rpy_from_rotation, wrap_angle,
 };

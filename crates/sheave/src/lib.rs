@@ -49,6 +49,19 @@
 //! assert_eq!(Millimetre.expected_error(None).unwrap(), 1e-3);
 //! let x: sheave::nalgebra::Vector3<f64> = sheave::nalgebra::Vector3::z();
 //! assert_eq!(x.norm(), 1.0);
+//!
+//! // The types the estimator's and the model's signatures name, all reachable here.
+//! fn _names(
+//!     _: sheave::SampleEstimate,
+//!     _: sheave::Workspace,
+//!     _: sheave::DatasetError,
+//!     _: sheave::Builtin,
+//!     _: sheave::PoseFrame,
+//!     _: sheave::PoseVector,
+//!     _: sheave::CableState,
+//!     _: sheave::GeometryError,
+//! ) {
+//! }
 //! ```
 
 #![deny(missing_docs)]
