@@ -1,4 +1,9 @@
 //! `sheave check ROBOT [--json] [--pose ...] [--effects E [--time T]]`.
+//!
+//! Loads and validates the robot file, then reports at the pose the cable geometry and
+//! the statics: the tensions holding the platform's weight, the stiffness's weakest
+//! direction and the closest pair of cables, with a warning for each problem found
+//! (`docs/robots.md`, "What `sheave check` reports").
 
 use nalgebra::{Matrix6, SymmetricEigen};
 use serde_json::json;
@@ -488,7 +493,7 @@ fn print_statics(robot: &Robot, s: &Sanity) {
                 .collect::<Vec<_>>()
                 .join(" ")
         ),
-        None => println!("  tensions holding the platform: none within the limits"),
+        None => println!("  tensions holding the platform: none found (see the warnings)"),
     }
     if let Some(k) = &s.stiffness {
         println!(
