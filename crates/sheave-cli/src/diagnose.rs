@@ -47,6 +47,17 @@ pub struct DiagnoseArgs {
 
 /// Runs the subcommand.
 pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
+    let mut outputs = crate::io::Outputs::new();
+    outputs.input(&a.robot).input(&a.data);
+    for p in a.holdout.iter().chain(&a.errors) {
+        outputs.input(p);
+    }
+    for p in a.output.iter().chain(&a.errors_out) {
+        outputs.output(p)?;
+    }
+    if let Some(dir) = &a.report {
+        outputs.dir(dir)?;
+    }
     let robot = Robot::load(&a.robot).map_err(|e| e.to_string())?;
     let data = Dataset::load(&a.data).map_err(|e| e.to_string())?;
     let holdout = match &a.holdout {
@@ -91,7 +102,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
             format!("{path}: cannot serialise the effects: {e}; fix: report this as a bug")
         })?;
         let header = "# Effects found by `sheave diagnose` (docs/diagnosis.md). Loads in\n# `sheave simulate --scenario` and `sheave estimate --effects`.\n";
-        crate::write_atomic(path, &format!("{header}{text}"))?;
+        outputs.stage(path, format!("{header}{text}"))?;
     }
     if let Some(path) = &a.errors_out {
         let set = sheave_diagnose::diagnose::floor_models(&robot, &d.floor)?;
@@ -104,17 +115,20 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
                 ),
             )
             .map_err(|e| format!("{path}: {e}; fix: report this as a bug"))?;
-        crate::write_atomic(path, &text)?;
+        outputs.stage(path, text)?;
     }
     if let Some(dir) = &a.report {
-        sheave_diagnose::report::write_report(
-            d,
-            std::path::Path::new(dir),
-            &format!("Diagnosis of {}", a.data),
-        )?;
+        let title = format!("Diagnosis of {}", a.data);
+        for (name, text) in sheave_diagnose::report::report_files(d, &title) {
+            outputs.stage(std::path::Path::new(dir).join(name), text)?;
+        }
     }
+    outputs.commit()?;
     if a.json {
-        println!("{}", serde_json::to_string_pretty(d).expect("json"));
+        let text = serde_json::to_string_pretty(d).map_err(|e| {
+            format!("cannot serialise the diagnosis: {e}; fix: report this as a bug")
+        })?;
+        outln!("{text}");
         return Ok(());
     }
     let top: Vec<String> = {
@@ -131,8 +145,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
             .map(|(k, r)| format!("{k} ({r:.1}x its floor)"))
             .collect()
     };
-    println!("verdict: {}", d.verdict.name());
-    println!(
+    outln!("verdict: {}", d.verdict.name());
+    outln!(
         "where: {}",
         if top.is_empty() {
             "no channel exceeds its noise floor".into()
@@ -141,7 +155,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
         }
     );
     if d.effects.is_empty() {
-        println!("what: no effect of the library explains it");
+        outln!("what: no effect of the library explains it");
     }
     for e in &d.effects {
         let cables = if e.cables.is_empty() {
@@ -177,7 +191,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
                     .join(", ")
             )
         };
-        println!(
+        outln!(
             "what: {}{cables}: {} (gain {:.0} %){amb}",
             e.kind,
             params.join(", "),
@@ -185,7 +199,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
         );
     }
     let s = &d.shrink;
-    println!(
+    outln!(
         "how much (held out): whitened excess {:.3} -> {:.3} ({:.0} % explained); pose error {} -> {}{}",
         s.residual_excess_before,
         s.residual_excess_after,
@@ -214,7 +228,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
                 )
             })
             .collect();
-        println!("remaining: {}", v.join("; "));
+        outln!("remaining: {}", v.join("; "));
     }
     Ok(())
 }

@@ -1,5 +1,9 @@
 //! `sheave`: pose estimation and simulation of cable-driven parallel robots from the
-//! command line. Every error is one line on stderr and exit code 2.
+//! command line. Every error is one line on stderr and exit code 2 (docs/cli.md).
+
+// First: its `outln!` and `out!` macros are in scope in every module below.
+#[macro_use]
+mod io;
 
 mod bench;
 mod bench_effects;
@@ -12,12 +16,16 @@ mod reproduce;
 mod simulate;
 
 use clap::{Parser, Subcommand};
+use std::io::Write as _;
 use std::process::ExitCode;
 
 /// Pose estimation and sim-to-real diagnosis for cable-driven parallel robots.
 #[derive(Parser, Debug)]
 #[command(name = "sheave", version, about, long_about = None)]
 struct Cli {
+    /// Replace output files that exist (never an input of the command).
+    #[arg(long, global = true)]
+    force: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -58,26 +66,12 @@ fn default_sigpipe() {
 #[cfg(not(unix))]
 fn default_sigpipe() {}
 
-/// Writes `text` to `path` through a temporary file in the same directory and a
-/// rename, so a failed write leaves no truncated file.
-pub fn write_atomic(path: &str, text: &str) -> Result<(), String> {
-    let p = std::path::Path::new(path);
-    let tmp = p.with_extension(format!(
-        "{}.tmp{}",
-        p.extension().and_then(|e| e.to_str()).unwrap_or(""),
-        std::process::id()
-    ));
-    std::fs::write(&tmp, text)
-        .and_then(|_| std::fs::rename(&tmp, p))
-        .map_err(|e| {
-            let _ = std::fs::remove_file(&tmp);
-            format!("{path}: cannot write the file: {e}; fix: check the directory exists and is writable")
-        })
-}
+pub use io::write_atomic;
 
 fn main() -> ExitCode {
     default_sigpipe();
     let cli = Cli::parse();
+    io::set_force(cli.force);
     let result = match &cli.command {
         Command::Check(a) => check::run(a),
         Command::Estimate(a) => estimate::run(a),
@@ -87,10 +81,11 @@ fn main() -> ExitCode {
         Command::Simulate(a) => simulate::run(a),
         Command::Bench(a) => bench::run(a),
     };
-    match result {
+    match result.and_then(|()| io::flush_stdout()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(msg) => {
-            eprintln!("error: {msg}");
+            // Not `eprintln!`: a failing standard error must not turn into a panic.
+            let _ = writeln!(std::io::stderr(), "error: {msg}");
             ExitCode::from(2)
         }
     }

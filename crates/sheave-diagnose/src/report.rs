@@ -33,6 +33,18 @@ const SCALE: [[f64; 3]; 5] = [
 /// file; the error is one line naming the path.
 pub fn write_report(d: &Diagnosis, dir: &Path, title: &str) -> Result<Vec<PathBuf>, String> {
     std::fs::create_dir_all(dir).map_err(|e| io_error(dir, &e))?;
+    let mut written = Vec::new();
+    for (name, text) in report_files(d, title) {
+        let path = dir.join(name);
+        write_atomic(&path, &text)?;
+        written.push(path);
+    }
+    Ok(written)
+}
+
+/// The files of the report of `d` as (file name, contents), in the order
+/// [`write_report`] writes them: for a caller that writes them itself.
+pub fn report_files(d: &Diagnosis, title: &str) -> Vec<(String, String)> {
     let mut files = vec![("gap_map.svg".to_string(), gap_map_svg(d))];
     let safe = |c: char| if c.is_ascii_alphanumeric() { c } else { '_' };
     for s in &d.series {
@@ -50,13 +62,7 @@ pub fn write_report(d: &Diagnosis, dir: &Path, title: &str) -> Result<Vec<PathBu
     let names: Vec<&str> = files.iter().map(|f| f.0.as_str()).collect();
     let md = markdown(d, title, &names);
     files.push(("report.md".to_string(), md));
-    let mut written = Vec::with_capacity(files.len());
-    for (name, text) in files {
-        let path = dir.join(name);
-        write_atomic(&path, &text)?;
-        written.push(path);
-    }
-    Ok(written)
+    files
 }
 
 fn io_error(path: &Path, e: &std::io::Error) -> String {
