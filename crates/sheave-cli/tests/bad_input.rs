@@ -289,3 +289,89 @@ fn estimate_from_an_undefined_start_pose() {
         "{e}"
     );
 }
+
+fn tmp_bytes(name: &str, bytes: &[u8]) -> PathBuf {
+    let p = tmp(name, "");
+    std::fs::write(&p, bytes).unwrap();
+    p
+}
+
+#[test]
+fn non_utf8_files_are_named_as_such_with_their_place() {
+    // A Latin-1 `é` in a comment of line 2, column 6 (byte offset 16).
+    let latin1 = b"name = \"x\"\n# caf\xe9\n";
+    let toml = tmp_bytes("latin1.toml", latin1);
+    let csv = tmp_bytes("latin1.csv", b"t,l_1\n0,1\xff\n");
+    let robot = repo("robots/irma4u.toml");
+    let (models, scenario) = (
+        repo("models/irma4u-constant.toml"),
+        repo("models/scenarios/irma4u-noise.toml"),
+    );
+    let cases: [(Vec<&str>, &str, &str); 5] = [
+        (vec!["check", s(&toml)], "robot file", "latin1.toml:2:6:"),
+        (
+            vec![
+                "estimate",
+                "--robot",
+                s(&robot),
+                "--errors",
+                s(&toml),
+                "--data",
+                s(&csv),
+            ],
+            "error-model file",
+            "latin1.toml:2:6:",
+        ),
+        (
+            vec![
+                "estimate",
+                "--robot",
+                s(&robot),
+                "--errors",
+                s(&models),
+                "--data",
+                s(&csv),
+            ],
+            "dataset",
+            "latin1.csv:2",
+        ),
+        (
+            vec![
+                "simulate",
+                "--robot",
+                s(&robot),
+                "--scenario",
+                s(&toml),
+                "--trajectory",
+                s(&toml),
+                "-o",
+                "/dev/null",
+            ],
+            "scenario file",
+            "latin1.toml:2:6:",
+        ),
+        (
+            vec![
+                "simulate",
+                "--robot",
+                s(&robot),
+                "--scenario",
+                s(&scenario),
+                "--trajectory",
+                s(&toml),
+                "-o",
+                "/dev/null",
+            ],
+            "trajectory file",
+            "latin1.toml:2:6:",
+        ),
+    ];
+    for (args, what, place) in cases {
+        let e = fails(&args);
+        assert!(e.contains(&format!("the {what} is not UTF-8 text")), "{e}");
+        assert!(e.contains(place), "{e}");
+        assert!(!e.contains("check the path"), "{e}");
+    }
+    let e = fails(&["check", s(&toml)]);
+    assert!(e.contains("offset 16"), "{e}");
+}

@@ -156,11 +156,17 @@ impl Scenario {
     pub fn load(path: impl AsRef<Path>) -> Result<Scenario, EffectsError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = sheave_model::description::read_text(path).map_err(|e| {
+            let at = match e.location() {
+                (0, _) => file.clone(),
+                (l, c) => format!("{file}:{l}:{c}"),
+            };
             EffectsError::new(
-                &file,
-                format!("cannot read the scenario file: {e}"),
-                "check the path; shipped scenarios are in models/scenarios/ of the repository",
+                at,
+                e.message("scenario file"),
+                e.hint(
+                    "check the path; shipped scenarios are in models/scenarios/ of the repository",
+                ),
             )
         })?;
         Scenario::from_toml_str(&text, &file)

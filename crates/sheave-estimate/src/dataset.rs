@@ -58,12 +58,12 @@ impl Dataset {
     pub fn load(path: impl AsRef<Path>) -> Result<Dataset, DatasetError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| DatasetError {
+        let text = sheave_model::description::read_text(path).map_err(|e| DatasetError {
             file: file.clone(),
-            line: 0,
+            line: e.location().0,
             column: None,
-            message: format!("cannot read the dataset: {e}"),
-            hint: "check the path".into(),
+            message: e.message("dataset"),
+            hint: e.hint("check the path"),
         })?;
         Dataset::from_csv_str(&text, &file)
     }

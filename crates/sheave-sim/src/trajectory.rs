@@ -207,11 +207,15 @@ impl TrajectorySource {
     pub fn load(path: impl AsRef<Path>) -> Result<TrajectorySource, SimError> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| {
+        let text = sheave_model::description::read_text(path).map_err(|e| {
+            let at = match e.location() {
+                (0, _) => file.clone(),
+                (l, c) => format!("{file}:{l}:{c}"),
+            };
             SimError::new(
-                &file,
-                format!("cannot read the trajectory file: {e}"),
-                "check the path; shipped trajectories are in models/trajectories/",
+                at,
+                e.message("trajectory file"),
+                e.hint("check the path; shipped trajectories are in models/trajectories/"),
             )
         })?;
         let trajectory: Trajectory = toml::from_str(&text).map_err(|e| {
