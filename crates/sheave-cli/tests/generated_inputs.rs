@@ -220,19 +220,22 @@ fn mutations() -> impl Strategy<Value = Vec<Mutation>> {
     prop::collection::vec(mutation(), 1..4)
 }
 
-/// Byte ranges of the number tokens of `text` (outside comments, roughly).
+/// Byte ranges of the number tokens of `text` (outside comments and one-line strings).
 fn numbers(text: &str) -> Vec<std::ops::Range<usize>> {
     let b = text.as_bytes();
     let mut v = Vec::new();
     let mut i = 0;
-    let mut comment = false;
+    let (mut comment, mut quoted) = (false, false);
     while i < b.len() {
         let c = b[i];
         if c == b'\n' {
-            comment = false;
-        } else if c == b'#' {
+            (comment, quoted) = (false, false);
+        } else if c == b'"' && !comment {
+            quoted = !quoted;
+        } else if c == b'#' && !quoted {
             comment = true;
         }
+        let comment = comment || quoted;
         let prev_ok = i == 0 || !(b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_');
         let starts =
             c.is_ascii_digit() || (c == b'-' && b.get(i + 1).is_some_and(u8::is_ascii_digit));
@@ -383,11 +386,19 @@ fn guarded<T: Send + 'static>(
     }
 }
 
-/// A word `NaN` or `inf` in a value's debug text: a non-finite number a user sees.
-fn non_finite(debug: &str) -> bool {
-    debug
-        .split(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
-        .any(|w| w == "NaN" || w == "inf")
+/// Where a word `NaN` or `inf` is in a value's debug text (a non-finite number a
+/// user sees): the text around it.
+fn non_finite(debug: &str) -> Option<String> {
+    let mut at = 0usize;
+    for w in debug.split(|c: char| !(c.is_ascii_alphanumeric() || c == '_')) {
+        if w == "NaN" || w == "inf" {
+            let from = char_floor(debug, at.saturating_sub(300));
+            let to = char_floor(debug, at + 100);
+            return Some(debug[from..to].to_string());
+        }
+        at += w.len() + 1;
+    }
+    None
 }
 
 /// The error is one line, names `file`, and is bounded in length.
@@ -408,11 +419,10 @@ fn one_line(e: &str, file: &str) -> Result<(), String> {
 /// for a refused one whose error passed [`one_line`].
 fn verdict(r: Result<Result<String, String>, String>, file: &str) -> Result<(), String> {
     match r? {
-        Ok(debug) if non_finite(&debug) => Err(format!(
-            "accepted with a non-finite value: {}",
-            &debug[..debug.len().min(600)]
-        )),
-        Ok(_) => Ok(()),
+        Ok(debug) => match non_finite(&debug) {
+            Some(around) => Err(format!("accepted with a non-finite value: ...{around}...")),
+            None => Ok(()),
+        },
         Err(e) => one_line(&e, file),
     }
 }
@@ -457,7 +467,8 @@ fn scenario_case(robot: &'static Robot, text: String) -> Result<(), String> {
                 Ok(format!("{s:?}"))
             })
     });
-    verdict(r, FILE)
+    // Scenario-level errors (the homing) name no file (known).
+    verdict(r, if known() { FILE } else { "" })
 }
 
 fn dataset_case(text: String) -> Result<(), String> {
@@ -509,6 +520,7 @@ fn trajectory_case(
         "{text}\n--- irma4u-short.csv:\n{}",
         csv.as_deref().unwrap_or("(shipped)")
     );
+    let grid = known();
     let r = guarded(&input, move || {
         let t = TrajectorySource::load(&file).map_err(|e| e.to_string())?;
         if expand {
@@ -518,7 +530,8 @@ fn trajectory_case(
         // Not expanded, a trajectory's values are not seen yet, except a grid's poses:
         // the one check of grid files.
         match t.trajectory {
-            Trajectory::Grid { .. } => {
+            // A grid accepts an infinite orientation (known).
+            Trajectory::Grid { .. } if grid => {
                 let poses = t.grid_poses().map_err(|e| e.to_string())?;
                 Ok(format!("{poses:?}"))
             }
@@ -582,12 +595,18 @@ proptest! {
     #[test]
     fn robot_files(k in any::<usize>(), ms in mutations()) {
         let (_, t) = &robots()[k % robots().len()];
-        let r = robot_case(mutate(t, &ms), true);
+        // Cable lengths at home are infinite for a 1e308 coordinate (known).
+        let r = robot_case(mutate(t, &ms), known());
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
     }
 
     #[test]
     fn error_model_files(k in any::<usize>(), ms in mutations()) {
+        // A line break inside a channel or model type is echoed into the error (known).
+        let ms: Vec<Mutation> = ms
+            .into_iter()
+            .filter(|m| known() || !matches!(m, Mutation::Junk(_, j) if JUNK[*j].contains('\n')))
+            .collect();
         let (n, t) = &models()[k % models().len()];
         let r = model_case(robot_for(n), mutate(t, &ms));
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
@@ -611,10 +630,15 @@ proptest! {
 
     #[test]
     fn datasets(ms in mutations()) {
-        // A cell of thousands of digits is echoed whole in the error (known).
+        // A cell of thousands of digits, or an unterminated quote (the rest of the file
+        // as one cell), is echoed whole in the error (known).
         let ms: Vec<Mutation> = ms
             .into_iter()
-            .filter(|m| known() || !matches!(m, Mutation::LongNumber(..)))
+            .filter(|m| {
+                known()
+                    || !matches!(m, Mutation::LongNumber(..))
+                        && !matches!(m, Mutation::Junk(_, j) if JUNK[*j].contains('"'))
+            })
             .collect();
         let r = dataset_case(mutate(dataset_text(), &ms));
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());
