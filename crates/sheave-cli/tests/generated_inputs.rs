@@ -552,7 +552,7 @@ fn bytes_case(which: usize, mut bytes: Vec<u8>, at: usize, junk: Vec<u8>) -> Res
     let input = format!("{} bytes; junk at {at}", bytes.len());
     let r = guarded(&input, move || -> Result<String, String> {
         let robot = robot_for("irma4u");
-        let s = match which % 4 {
+        match which % 4 {
             0 => Robot::load(&file)
                 .map(|r| format!("{r:?}"))
                 .map_err(|e| e.to_string()),
@@ -565,8 +565,7 @@ fn bytes_case(which: usize, mut bytes: Vec<u8>, at: usize, junk: Vec<u8>) -> Res
             _ => Dataset::load(&file)
                 .map(|_| String::new())
                 .map_err(|e| e.to_string()),
-        };
-        s
+        }
     });
     verdict(r, &name)
 }
