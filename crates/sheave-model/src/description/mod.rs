@@ -52,8 +52,10 @@ mod instruments;
 pub mod limits;
 mod platform;
 mod schema;
+mod text;
 
 pub use cables::SAME_POINT;
+pub use text::{MAX_TEXT_BYTES, ReadTextError, read_text};
 
 use crate::robot::Robot;
 use checker::Checker;
@@ -106,16 +108,19 @@ pub fn read_file(
     shipped: &str,
 ) -> Result<(String, String), DescriptionError> {
     let file = path.display().to_string();
-    match std::fs::read_to_string(path) {
+    match read_text(path) {
         Ok(text) => Ok((text, file)),
-        Err(e) => Err(DescriptionError {
-            file,
-            line: 0,
-            column: 0,
-            key: String::new(),
-            message: format!("cannot read the {what}: {e}"),
-            hint: format!("check the path; {shipped}"),
-        }),
+        Err(e) => {
+            let (line, column) = e.location();
+            Err(DescriptionError {
+                file,
+                line,
+                column,
+                key: String::new(),
+                message: e.message(what),
+                hint: e.hint(&format!("check the path; {shipped}")),
+            })
+        }
     }
 }
 
