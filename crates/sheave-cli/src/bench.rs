@@ -60,7 +60,7 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
         let r = effects::run(&opts)?;
         (r.text(), r.json())
     } else if let Some(what) = &args.count {
-        println!("{}", bench::count(&opts, what)?);
+        outln!("{}", bench::count(&opts, what)?);
         return Ok(());
     } else {
         let r = bench::own(&opts)?;
@@ -68,9 +68,9 @@ pub fn run(args: &BenchArgs) -> Result<(), String> {
     };
     if args.json {
         let text = serde_json::to_string_pretty(&json).map_err(|e| format!("bench: JSON: {e}"))?;
-        println!("{text}");
+        outln!("{text}");
     } else {
-        print!("{text}");
+        out!("{text}");
     }
     Ok(())
 }

@@ -383,25 +383,25 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             "statics": statics_json(&sanity),
             "warnings": sanity.warnings,
         });
-        println!("{}", serde_json::to_string_pretty(&out).expect("json"));
+        outln!("{}", serde_json::to_string_pretty(&out).expect("json"));
         return Ok(());
     }
     match sanity.warnings.len() {
-        0 => println!("{}: {} is valid", a.robot, robot.name),
-        k => println!(
+        0 => outln!("{}: {} is valid", a.robot, robot.name),
+        k => outln!(
             "{}: {} is a valid file, with {k} warning{} at this pose (below)",
             a.robot,
             robot.name,
             if k == 1 { "" } else { "s" }
         ),
     }
-    println!(
+    outln!(
         "class: {} ({} cables, 6 DoF)",
         robot.class(),
         robot.cable_count()
     );
-    println!("platform mass: {} kg", robot.platform.mass);
-    println!(
+    outln!("platform mass: {} kg", robot.platform.mass);
+    outln!(
         "actuated coordinates: {}",
         robot
             .actuated
@@ -411,13 +411,22 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             .join(", ")
     );
     let p = pose.to_vector();
-    println!(
+    outln!(
         "at pose [x y z roll pitch yaw] = [{:.4} {:.4} {:.4} {:.4} {:.4} {:.4}] (m, rad):",
-        p[0], p[1], p[2], p[3], p[4], p[5]
+        p[0],
+        p[1],
+        p[2],
+        p[3],
+        p[4],
+        p[5]
     );
-    println!(
+    outln!(
         "{:>5}  {:>14}  {:>10}  {:>11}  {:>10}",
-        "cable", "anchor", "length m", "swivel rad", "wrap rad"
+        "cable",
+        "anchor",
+        "length m",
+        "swivel rad",
+        "wrap rad"
     );
     for (c, s) in robot.cables.iter().zip(&states) {
         let kind = match c.anchor {
@@ -428,27 +437,34 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             .swivel_angle
             .map(|v| format!("{v:.5}"))
             .unwrap_or_else(|| "-".into());
-        println!(
+        outln!(
             "{:>5}  {:>14}  {:>10.5}  {:>11}  {:>10.5}",
-            c.index, kind, s.length, sw, s.wrap_angle
+            c.index,
+            kind,
+            s.length,
+            sw,
+            s.wrap_angle
         );
     }
-    print_statics(&robot, &sanity);
+    print_statics(&robot, &sanity)?;
     if let Some(path) = &a.effects {
         let EffectChanges {
             readings: ch,
             notes,
         } = effect_changes(&robot, path, &pose, a.time)?;
-        println!(
+        outln!(
             "effects of {path} at this pose (nominal static tensions, t = {} s):",
             a.time
         );
-        println!(
+        outln!(
             "{:>9}  {:>14}  {:>14}  {:>12}",
-            "reading", "nominal", "with effects", "change"
+            "reading",
+            "nominal",
+            "with effects",
+            "change"
         );
         for c in &ch {
-            println!(
+            outln!(
                 "{:>9}  {:>14.7}  {:>14.7}  {:>12.3e}",
                 c.signal,
                 c.nominal,
@@ -457,7 +473,7 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
             );
         }
         for n in notes {
-            println!("note: {n}");
+            outln!("note: {n}");
         }
     }
     Ok(())
@@ -473,30 +489,30 @@ fn metres(d: f64) -> String {
 }
 
 /// The statics section of the text report.
-fn print_statics(robot: &Robot, s: &Sanity) {
-    println!("statics at this pose:");
+fn print_statics(robot: &Robot, s: &Sanity) -> Result<(), String> {
+    outln!("statics at this pose:");
     if let Some(xe) = &s.equilibrium {
         let free: Vec<String> = (0..6)
             .filter(|k| !robot.actuated.iter().any(|c| c.index() == *k))
             .map(|k| format!("{} = {:.5} rad", COORD[k], xe[k]))
             .collect();
-        println!(
+        outln!(
             "  static equilibrium for the actuated coordinates: {}",
             free.join(", ")
         );
     }
     match &s.tensions {
-        Some(t) => println!(
+        Some(t) => outln!(
             "  tensions holding the platform (N): {}",
             t.iter()
                 .map(|v| format!("{v:.3}"))
                 .collect::<Vec<_>>()
                 .join(" ")
         ),
-        None => println!("  tensions holding the platform: none found (see the warnings)"),
+        None => outln!("  tensions holding the platform: none found (see the warnings)"),
     }
     if let Some(k) = &s.stiffness {
-        println!(
+        outln!(
             "  stiffness: smallest eigenvalue {:.4e} (weakest direction: {}, {}), largest {:.4e}",
             k.smallest,
             COORD[k.weakest],
@@ -505,7 +521,7 @@ fn print_statics(robot: &Robot, s: &Sanity) {
         );
     }
     if let Some(p) = s.pairs.iter().find(|p| !p.shared_end) {
-        println!(
+        outln!(
             "  closest cables: {} and {}, {} m apart (interference below {CABLE_CLEARANCE} m)",
             p.first,
             p.second,
@@ -513,8 +529,9 @@ fn print_statics(robot: &Robot, s: &Sanity) {
         );
     }
     for w in &s.warnings {
-        println!("warning: {w}");
+        outln!("warning: {w}");
     }
+    Ok(())
 }
 
 /// The statics section of the JSON report.

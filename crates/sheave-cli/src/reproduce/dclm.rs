@@ -75,9 +75,9 @@ pub fn run(a: &Args, repo: &Repo) -> Result<(), String> {
         r.write(Path::new(dir))?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&r.json()).expect("json"));
+        outln!("{}", serde_json::to_string_pretty(&r.json()).expect("json"));
     } else {
-        print!("{}", r.text());
+        out!("{}", r.text());
     }
     Ok(())
 }

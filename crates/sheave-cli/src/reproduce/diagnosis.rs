@@ -35,9 +35,9 @@ pub fn run(a: &Args, repo: &Repo) -> Result<(), String> {
         s.write_doc(&repo.file("docs/diagnosis.md")?)?;
     }
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&s.json()).expect("json"));
+        outln!("{}", serde_json::to_string_pretty(&s.json()).expect("json"));
     } else {
-        print!("{}", s.text());
+        out!("{}", s.text());
     }
     Ok(())
 }
