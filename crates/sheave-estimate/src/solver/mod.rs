@@ -327,13 +327,21 @@ impl Normal {
                     n.g[a] += wj[a] * r.value;
                 });
             }
-            n.cost += 0.5 * r.weight * r.value * r.value;
+            // The 1/2 is applied once at the end: halving is exact, so the sum is the
+            // same bit for bit.
+            n.cost += r.weight * r.value * r.value;
             n.within_tolerance &= r.value.abs() <= r.tolerance;
         })?;
-        // `v * 0` is 0 for a finite `v` and NaN otherwise, so one sum tests all 28.
-        let zero = self
-            .h
+        self.cost *= 0.5;
+        // `v * 0` is 0 for a finite `v` and NaN otherwise, so one sum tests the 13 values
+        // below. The diagonal of `H` stands for all of it: an entry, weight or Jacobian
+        // entry that is infinite or NaN makes a diagonal entry infinite or NaN (a zero
+        // times an infinity included), and with finite inputs `|H_ab|` is at most
+        // `sqrt(H_aa H_bb)` (Cauchy-Schwarz), so the off-diagonal stays finite when the
+        // diagonal does (up to rounding within an ulp of overflow).
+        let zero = DIAGONAL
             .iter()
+            .map(|&d| &self.h[d])
             .chain(&self.g)
             .fold(self.cost * 0.0, |acc, v| acc + v * 0.0);
         self.finite = zero == 0.0;
