@@ -47,14 +47,13 @@ impl Solver for LevenbergMarquardt {
             if let Some(stop) = stop_before_step(t, n, iterations) {
                 break stop;
             }
-            let mut a = n.h;
             let mut damping = [0.0; 6];
             for (k, d) in DIAGONAL.into_iter().enumerate() {
                 // Marquardt's scaling, with a floor so a zero column still damps.
                 damping[k] = lambda * n.h[d].max(1e-12 * max_diag.max(f64::MIN_POSITIVE));
-                a[d] += damping[k];
             }
-            let Some(step) = newton_step(&a, &n.g) else {
+            // The pivots of H + diag(damping), without a copy of H.
+            let Some(step) = damped_newton_step::<true>(&n.h, &damping, &n.g) else {
                 break Status::RankDeficient;
             };
             let mut trial_x = x;

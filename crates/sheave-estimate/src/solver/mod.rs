@@ -285,12 +285,14 @@ pub(crate) struct Normal {
 }
 
 impl Normal {
+    /// All bytes zero (the flags `false` too), so it is set by a few vector stores
+    /// rather than copied from a constant; [`Normal::accumulate`] sets every field.
     pub(crate) const ZERO: Normal = Normal {
         h: [0.0; 21],
         g: [0.0; 6],
         cost: 0.0,
-        within_tolerance: true,
-        finite: true,
+        within_tolerance: false,
+        finite: false,
     };
 
     /// Accumulates the problem at `x` into `self`; `Err` on an undefined geometry.
@@ -368,16 +370,31 @@ impl Normal {
 /// whose squared diagonal these pivots are. Unlike Cholesky it takes no square root,
 /// and the only division of each column is the one its successors wait for: the
 /// factorisation lies on the solve's critical path (docs/estimation.md, "Performance").
-#[allow(clippy::needless_range_loop)]
 #[inline]
 pub(crate) fn newton_step(h: &[f64; 21], g: &[f64; 6]) -> Option<[f64; 6]> {
+    damped_newton_step::<false>(h, &[0.0; 6], g)
+}
+
+/// The step of [`newton_step`] for `H + diag(damping)` when `DAMPED` (Levenberg-
+/// Marquardt), without copying `H`: each pivot adds its damping as it is read.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+pub(crate) fn damped_newton_step<const DAMPED: bool>(
+    h: &[f64; 21],
+    damping: &[f64; 6],
+    g: &[f64; 6],
+) -> Option<[f64; 6]> {
     // l[i][k] = L_ik and ld[i][k] = L_ik D_kk, k < i; inv[j] = 1 / D_jj.
     let mut l = [[0.0_f64; 6]; 6];
     let mut ld = [[0.0_f64; 6]; 6];
     let mut inv = [0.0_f64; 6];
     let mut pivots_positive = true;
     unroll6!(jc => {
-        let mut d = h[packed(jc, jc)];
+        let mut d = if DAMPED {
+            h[packed(jc, jc)] + damping[jc]
+        } else {
+            h[packed(jc, jc)]
+        };
         for k in 0..jc {
             d -= l[jc][k] * ld[jc][k];
         }
