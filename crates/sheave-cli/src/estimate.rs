@@ -1,4 +1,4 @@
-//! `sheave estimate --robot R --errors M --data D [--effects E] [--solver gn|lm] [-o poses.csv] [--json]`.
+//! `sheave estimate --robot R --errors M --data D [--effects E] [--solver gn|lm] [-o poses.csv] [--diagnostics] [--json]`.
 
 use crate::progress;
 use sheave_estimate::{
@@ -47,6 +47,11 @@ pub struct EstimateArgs {
     /// soon as the residuals are within their expected errors (for accuracy studies).
     #[arg(long)]
     pub no_residual_stop: bool,
+    /// Also compute, per sample, the pose covariance at the solution and the whitened
+    /// residuals: `-o` gets their columns (docs/estimation.md, "Diagnostics") and the
+    /// summary counts the poorly determined samples.
+    #[arg(long)]
+    pub diagnostics: bool,
 }
 
 /// Builds the solver the flag names.
@@ -86,7 +91,8 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         robot.clone(),
         set,
         solver_with(a.solver, !a.no_residual_stop),
-    );
+    )
+    .with_diagnostics(a.diagnostics);
     let mut slack = false;
     if let Some(path) = &a.effects {
         let model = EffectModel::load(&robot, path).map_err(|e| e.to_string())?;
@@ -99,19 +105,19 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         est = est.with_effects(model);
     }
     let pb = progress::bar(data.len() as u64, "estimating");
-    let results = est
-        .estimate_with_progress(&data, &|k| pb.inc(k))
+    let (results, whitened) = est
+        .estimate_with_residuals(&data, &|k| pb.inc(k))
         .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     if let Some((row, e)) = results
         .iter()
         .enumerate()
-        .find(|(_, e)| !e.report.status.converged())
-        && results.iter().all(|e| !e.report.status.converged())
+        .find(|(_, e)| !e.good())
+        && results.iter().all(|e| !e.good())
     {
         let why = match e.report.geometry_error {
             Some(g) => g.to_string(),
-            None => e.report.status.name().to_string(),
+            None => e.status_name().to_string(),
         };
         return Err(format!(
             "{}:{}: no sample converged; the first failed with: {why}; fix: check that the start pose (cmd_* columns, else the robot's home) and the measurements belong to this robot",
@@ -120,7 +126,14 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         ));
     }
     if let Some(path) = &a.output {
-        write_poses(path, &data, &results).map_err(|e| {
+        let labels: Vec<String> = est
+            .channels()
+            .specs
+            .iter()
+            .map(|s| s.channel.label())
+            .collect();
+        let diag = a.diagnostics.then_some((labels.as_slice(), whitened.as_slice()));
+        write_poses(path, &data, &results, diag).map_err(|e| {
             format!(
                 "{path}: cannot write the estimates: {e}; check the folder exists and is writable"
             )
@@ -131,9 +144,17 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         println!("{}", serde_json::to_string_pretty(&s).expect("json"));
     } else {
         print_summary(&s);
-        if slack {
+        let weighs_tensions = est.channels().specs.iter().any(|s| s.error.needs_aux());
+        if slack || s.slack_tension_samples > 0 {
+            let what = match (slack, weighs_tensions) {
+                (true, true) => {
+                    "no stretch, sag or creep correction there, and the channels reading that tension had weight zero"
+                }
+                (true, false) => "no stretch, sag or creep correction there",
+                _ => "the channels reading that tension had weight zero",
+            };
             println!(
-                "samples with a missing, slack or negative tension (no stretch, sag or creep correction there): {}",
+                "samples with a missing, slack or negative tension ({what}): {}",
                 s.slack_tension_samples
             );
         }
@@ -141,13 +162,31 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// Prints a summary as text.
+/// Prints a summary as text: positions in cm and angles in degrees, as the
+/// reproductions print them (files stay in SI units).
 pub fn print_summary(s: &Summary) {
     println!("samples: {}", s.samples);
     println!("converged: {:.2} %", 100.0 * s.converged);
     if !s.failures.is_empty() {
         let f: Vec<String> = s.failures.iter().map(|(k, v)| format!("{k} {v}")).collect();
         println!("failed: {}", f.join(", "));
+    }
+    if s.implausible_samples > 0 {
+        println!(
+            "not good estimates although the solve converged: {} (outside_frame: the pose lies outside the robot's frame; impossible_reading: a cable length of 0 m or less; docs/estimation.md, \"Implausible estimates\")",
+            s.implausible_samples
+        );
+    }
+    if let Some(n) = s.poorly_determined_samples {
+        let w: Vec<String> = s.weakest.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        println!(
+            "poorly determined (a standard deviation above 1 cm or 1 deg): {n}{}",
+            if w.is_empty() {
+                String::new()
+            } else {
+                format!(" (weakest coordinate: {})", w.join(", "))
+            }
+        );
     }
     match (s.pos_err_mean, s.pos_err_max, s.ori_err_mean, s.ori_err_max) {
         (Some(pm), Some(px), Some(om), Some(ox)) => {
@@ -156,8 +195,16 @@ pub fn print_summary(s: &Summary) {
             } else {
                 String::new()
             };
-            println!("position error: mean {pm:.6} m, max {px:.6} m{over}");
-            println!("orientation error: mean {om:.6} rad, max {ox:.6} rad{over}");
+            println!(
+                "position error: mean {:.4} cm, max {:.4} cm{over}",
+                pm * 100.0,
+                px * 100.0
+            );
+            println!(
+                "orientation error: mean {:.4} deg, max {:.4} deg{over}",
+                om.to_degrees(),
+                ox.to_degrees()
+            );
         }
         _ => println!("position/orientation error: no row has a complete gt_* pose, not computed"),
     }
@@ -168,12 +215,31 @@ pub fn print_summary(s: &Summary) {
     );
 }
 
-fn write_poses(path: &str, data: &Dataset, est: &[SampleEstimate]) -> std::io::Result<()> {
+/// The diagnostics columns' channel labels and whitened residuals (row-major).
+type DiagColumns<'a> = Option<(&'a [String], &'a [f64])>;
+
+fn write_poses(
+    path: &str,
+    data: &Dataset,
+    est: &[SampleEstimate],
+    diag: DiagColumns<'_>,
+) -> std::io::Result<()> {
     let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(
+    write!(
         f,
         "t,x,y,z,roll,pitch,yaw,status,iterations,time_us,initial_cost,final_cost,pos_err,ori_err"
     )?;
+    if let Some((labels, _)) = diag {
+        write!(
+            f,
+            ",sigma_x,sigma_y,sigma_z,sigma_roll,sigma_pitch,sigma_yaw,rank,weakness,weakest,poorly_determined,chi2"
+        )?;
+        for l in labels {
+            write!(f, ",r_{l}")?;
+        }
+    }
+    writeln!(f)?;
+    const NAMES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
     let tcol = data.column("t").expect("t is required");
     for (row, e) in est.iter().enumerate() {
         let p = &e.report.pose;
@@ -186,7 +252,7 @@ fn write_poses(path: &str, data: &Dataset, est: &[SampleEstimate]) -> std::io::R
             }
         };
         let opt = |v: Option<f64>| v.map(|x| num(x, 9)).unwrap_or_default();
-        writeln!(
+        write!(
             f,
             "{},{:.9},{:.9},{:.9},{:.9},{:.9},{:.9},{},{},{:.3},{},{},{},{}",
             data.value(row, tcol),
@@ -196,7 +262,7 @@ fn write_poses(path: &str, data: &Dataset, est: &[SampleEstimate]) -> std::io::R
             p[3],
             p[4],
             p[5],
-            e.report.status.name(),
+            e.status_name(),
             e.report.iterations,
             e.time_ns as f64 / 1e3,
             num(e.report.initial_cost, 6),
@@ -204,6 +270,30 @@ fn write_poses(path: &str, data: &Dataset, est: &[SampleEstimate]) -> std::io::R
             opt(e.position_error),
             opt(e.orientation_error),
         )?;
+        if let Some((labels, whitened)) = diag {
+            match &e.diagnostics {
+                Some(d) => {
+                    for k in 0..6 {
+                        write!(f, ",{}", opt(d.sigma.map(|s| s[k])))?;
+                    }
+                    write!(
+                        f,
+                        ",{},{},{},{},{}",
+                        d.rank,
+                        num(d.weakness, 6),
+                        NAMES[d.weakest],
+                        u8::from(d.poorly_determined),
+                        num(d.chi2, 6)
+                    )?;
+                }
+                None => write!(f, ",,,,,,,,,,,")?,
+            }
+            let m = labels.len();
+            for v in whitened.get(row * m..(row + 1) * m).unwrap_or(&[]) {
+                write!(f, ",{}", num(*v, 6))?;
+            }
+        }
+        writeln!(f)?;
     }
     f.flush()
 }

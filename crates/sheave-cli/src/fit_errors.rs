@@ -2,7 +2,7 @@
 
 use sheave_estimate::Dataset;
 use sheave_identify::{
-    ChannelModels, KINDS, Options, error_samples, identify, model_file, svg, table1,
+    ChannelModels, KINDS, Options, check_finite, error_samples, identify, model_file, svg, table1,
 };
 use sheave_model::Robot;
 use std::path::Path;
@@ -62,6 +62,7 @@ pub fn run(a: &FitErrorsArgs) -> Result<(), String> {
         error_samples(&robot, &data, &rows).map_err(|e| e.to_string())?,
         &opt,
     );
+    check_finite(&models).map_err(|e| format!("{}: {e}", a.data))?;
     if models.is_empty() {
         return Err(format!(
             "{}: no l_<i>, sigma_<i>, roll, pitch or yaw columns to identify",
@@ -78,11 +79,16 @@ pub fn run(a: &FitErrorsArgs) -> Result<(), String> {
     )?;
     print!("{}", table1(&models));
     print_quality(&models);
+    let plots = Path::new(&a.output).join("plots");
     println!(
         "wrote {} model files to {}{}",
         KINDS.len(),
         a.output,
-        if a.plots { " (plots in plots/)" } else { "" }
+        if a.plots {
+            format!(" (plots in {})", plots.display())
+        } else {
+            String::new()
+        }
     );
     Ok(())
 }
@@ -105,7 +111,8 @@ pub fn write_models(
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     for kind in KINDS {
         let p = dir.join(format!("{kind}.toml"));
-        std::fs::write(&p, model_file(robot, models, kind, opt, source)).map_err(|e| io(&p, e))?;
+        let text = model_file(robot, models, kind, opt, source)?;
+        std::fs::write(&p, text).map_err(|e| io(&p, e))?;
     }
     if plots {
         let pd = dir.join("plots");

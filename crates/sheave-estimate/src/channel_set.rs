@@ -8,7 +8,7 @@
 //! error = { type = "linear", a = 9.213e-3, b = -3.8e-5, floor = 1e-3 }
 //! ```
 
-use crate::channel::Channel;
+use crate::channel::{Channel, EvalContext};
 use crate::error_model::ErrorModel;
 use serde::Deserialize;
 use sheave_model::Robot;
@@ -35,8 +35,41 @@ impl ChannelSpec {
     }
 }
 
+/// Expected errors outside this range (channel unit, m or rad) are refused at load:
+/// below 1 nm or 1 nrad no sensor of a cable robot resolves, above 1 km or 1000 rad
+/// a measurement says nothing (assumed; docs/error-models.md, "Plausible errors").
+pub const PLAUSIBLE_ERROR: [f64; 2] = [1e-9, 1e3];
+
+impl ChannelSpec {
+    /// A copy, made by a serialisation round trip of the channel and the error model
+    /// (they are `typetag` boxes); `Err` when a user type's `Serialize` and
+    /// `Deserialize` do not round-trip.
+    pub fn try_clone(&self) -> Result<ChannelSpec, String> {
+        let fail = |what: &str, e: &dyn std::fmt::Display| {
+            format!("cannot copy the {what} of channel `{}`: {e}", self.channel.label())
+        };
+        let c = toml::Value::try_from(self.channel.as_ref()).map_err(|e| fail("channel", &e))?;
+        let e = toml::Value::try_from(self.error.as_ref()).map_err(|e| fail("error model", &e))?;
+        Ok(ChannelSpec {
+            channel: c.try_into().map_err(|e| fail("channel", &e))?,
+            error: e.try_into().map_err(|e| fail("error model", &e))?,
+        })
+    }
+}
+
+impl Clone for ChannelSpec {
+    /// See [`ChannelSpec::try_clone`].
+    ///
+    /// # Panics
+    /// When a user channel's or error model's serde implementations do not
+    /// round-trip (the built-in ones do).
+    fn clone(&self) -> Self {
+        self.try_clone().unwrap_or_else(|e| panic!("{e}"))
+    }
+}
+
 /// The channels an estimator fuses, checked against a robot.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct ChannelSet {
     /// The channels, in residual order.
     pub specs: Vec<ChannelSpec>,
@@ -102,7 +135,7 @@ impl ChannelSet {
             source: "code".into(),
         };
         for (k, s) in set.specs.iter().enumerate() {
-            set.check_one(k, s, robot)?;
+            set.check_one(k, s, robot, true)?;
         }
         if set.specs.is_empty() {
             return Err("no channels: give at least one channel to fuse".into());
@@ -110,7 +143,13 @@ impl ChannelSet {
         Ok(set)
     }
 
-    fn check_one(&self, k: usize, s: &ChannelSpec, robot: &Robot) -> Result<(), String> {
+    fn check_one(
+        &self,
+        k: usize,
+        s: &ChannelSpec,
+        robot: &Robot,
+        floor_given: bool,
+    ) -> Result<(), String> {
         s.channel.check(robot)?;
         s.error.validate()?;
         let label = s.channel.label();
@@ -124,7 +163,57 @@ impl ChannelSet {
                 "channel `{label}` has no tension signal, but its error model needs one; use a `constant` model"
             ));
         }
-        Ok(())
+        check_range(s, robot, floor_given)
+    }
+
+    /// Checks that the channels determine all six pose coordinates: the rank of their
+    /// Jacobian at the robot's home pose (rows and columns scaled to unit length) must
+    /// be 6. An error names the least determined coordinate. Skipped when a channel
+    /// cannot be evaluated at home (the estimator reports that per sample).
+    pub fn check_observable(&self, robot: &Robot) -> Result<(), String> {
+        let mut cache = vec![None; robot.cable_count()];
+        let x = robot.home.to_vector();
+        let mut ctx = EvalContext::new(robot, &x, &mut cache);
+        let mut rows = Vec::with_capacity(self.specs.len());
+        for s in &self.specs {
+            match s.channel.predict(&mut ctx) {
+                Ok((_, row)) => rows.push(nalgebra::Vector6::from_row_slice(&row)),
+                Err(_) => return Ok(()),
+            }
+        }
+        let unit = |v: nalgebra::Vector6<f64>| {
+            let n = v.norm();
+            if n > 0.0 && n.is_finite() { v / n } else { v * 0.0 }
+        };
+        let mut j = nalgebra::DMatrix::<f64>::zeros(rows.len(), 6);
+        for (r, v) in rows.into_iter().enumerate() {
+            j.set_row(r, &unit(v).transpose());
+        }
+        for c in 0..6 {
+            let n = j.column(c).norm();
+            if n > 0.0 {
+                j.column_mut(c).scale_mut(1.0 / n);
+            }
+        }
+        let h = j.transpose() * &j;
+        let h = nalgebra::Matrix6::from_fn(|a, b| h[(a, b)]);
+        let eig = h.symmetric_eigen();
+        let max = eig.eigenvalues.max().max(0.0);
+        let rank = eig.eigenvalues.iter().filter(|&&e| e > 1e-9 * max).count();
+        if rank == 6 {
+            return Ok(());
+        }
+        let (imin, _) = eig.eigenvalues.argmin();
+        let v = eig.eigenvectors.column(imin);
+        let weakest = (0..6).fold(0, |m, k| if v[k].abs() > v[m].abs() { k } else { m });
+        let names = ["x", "y", "z", "roll", "pitch", "yaw"];
+        Err(format!(
+            "the {} channel{} determine{} only {rank} of the pose's 6 coordinates at the home pose (least determined: {}), so every solve would be rank-deficient; add channels (cable lengths, swivel angles, AHRS angles) until the pose is determined (docs/error-models.md, \"Enough channels\")",
+            self.specs.len(),
+            if self.specs.len() == 1 { "" } else { "s" },
+            if self.specs.len() == 1 { "s" } else { "" },
+            names[weakest]
+        ))
     }
 
     /// Reads an error-model file and checks it against `robot`.
@@ -143,7 +232,11 @@ impl ChannelSet {
         file: &str,
         robot: &Robot,
     ) -> Result<ChannelSet, DescriptionError> {
-        let raw: ModelFile = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
+        let raw: ModelFile = toml::from_str(text).map_err(|e| {
+            let mut d = toml_error(text, file, &e);
+            d.hint = d.hint.replace("docs/robots.md", "docs/error-models.md");
+            d
+        })?;
         let at = |span: std::ops::Range<usize>, key: String, message: String, hint: &str| {
             let (line, column) = line_column(text, span.start);
             DescriptionError {
@@ -176,21 +269,27 @@ impl ChannelSet {
         for (k, spec) in raw.channel.into_iter().enumerate() {
             let key = format!("channel[{}]", k + 1);
             let channel: Box<dyn Channel> = spec.measure.get_ref().clone().try_into().map_err(|e: toml::de::Error| {
-                at(spec.measure.span(), format!("{key}.measure"), e.message().trim().to_string(), "use a known channel `type` (cable_length, swivel_angle, laser_length, ahrs_roll, ahrs_pitch, ahrs_yaw, or one your program registers) with its fields")
+                at(spec.measure.span(), format!("{key}.measure"), e.message().trim().to_string(), "use a known channel `type` (cable_length, swivel_angle, laser_length, ahrs_roll, ahrs_pitch, ahrs_yaw, or one your program registers) with its fields; docs/error-models.md lists them")
             })?;
             let error: Box<dyn ErrorModel> = spec.error.get_ref().clone().try_into().map_err(|e: toml::de::Error| {
-                at(spec.error.span(), format!("{key}.error"), e.message().trim().to_string(), "use a known error-model `type` (constant, linear, inverse, polynomial, or one your program registers) with its fields")
+                at(spec.error.span(), format!("{key}.error"), e.message().trim().to_string(), "use a known error-model `type` (constant, linear, inverse, polynomial, or one your program registers) with its fields; docs/error-models.md lists them")
             })?;
+            let floor_given = spec.error.get_ref().get("floor").is_some();
             let s = ChannelSpec { channel, error };
             set.specs.push(s);
             let last = set.specs.len() - 1;
-            if let Err(m) = set.check_one(last, &set.specs[last], robot) {
+            if let Err(m) = set.check_one(last, &set.specs[last], robot, floor_given) {
                 let span = if m.contains("error model") || m.starts_with('`') {
                     spec.error.span()
                 } else {
                     spec.measure.span()
                 };
-                return Err(at(span, key, m, "correct this channel entry"));
+                return Err(at(
+                    span,
+                    key,
+                    m,
+                    "correct this channel entry (docs/error-models.md)",
+                ));
             }
         }
         if set.specs.is_empty() {
@@ -198,9 +297,68 @@ impl ChannelSet {
                 0..0,
                 "channel".into(),
                 "no channels".into(),
-                "add [[channel]] entries",
+                "add [[channel]] entries (docs/error-models.md)",
             ));
         }
+        set.check_observable(robot).map_err(|m| {
+            at(
+                0..0,
+                "channel".into(),
+                m,
+                "list more [[channel]] entries",
+            )
+        })?;
         Ok(set)
     }
+}
+
+/// The load-time sanity of one channel's error model over its cable's tension range
+/// `[tension_min, tension_max]` of the robot file (docs/error-models.md):
+/// - every expected error lies in [`PLAUSIBLE_ERROR`];
+/// - a model whose own expression reaches zero inside the range must give its
+///   `floor` explicitly (`floor_given`): otherwise the default floor of 1e-6 would
+///   weigh those samples by 1e12.
+fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), String> {
+    let [min_e, max_e] = PLAUSIBLE_ERROR;
+    let label = s.channel.label();
+    let implausible = |e: f64, at: &str| {
+        format!(
+            "channel `{label}`: the error model gives e = {e:e}{at}, outside the plausible range {min_e:e} to {max_e:e} (m or rad); give the sensor's expected error in SI units"
+        )
+    };
+    if !s.error.needs_aux() {
+        let e = s.error.expected_error(None).map_err(|e| e.to_string())?;
+        if !(min_e..=max_e).contains(&e) {
+            return Err(implausible(e, ""));
+        }
+        return Ok(());
+    }
+    let Some(cable) = s
+        .channel
+        .aux_column()
+        .and_then(|a| robot.cables.iter().find(|c| format!("tau_{}", c.index) == a))
+    else {
+        return Ok(());
+    };
+    let (lo, hi) = (cable.tension_min.max(0.0), cable.tension_max);
+    if !(hi.is_finite() && hi > lo) {
+        return Ok(());
+    }
+    // Where the tension is positive: the taut end, the middle, the slack end.
+    let lo_pos = if lo > 0.0 { lo } else { 1e-3 * hi };
+    for tau in [hi, 0.5 * (lo_pos + hi), lo_pos] {
+        let e = s.error.expected_error(Some(tau)).map_err(|e| e.to_string())?;
+        // Towards a slack cable e may grow without bound (the weight vanishes): only
+        // the taut end bounds it from above.
+        if e < min_e || (tau == hi && e > max_e) || e.is_nan() {
+            return Err(implausible(e, &format!(" at tau = {tau} N")));
+        }
+    }
+    if !floor_given && let Some(t0) = s.error.non_positive_in(lo, hi) {
+        return Err(format!(
+            "channel `{label}`: the error model reaches zero at tau = {t0:.4} N, inside cable {}'s tension range {lo} to {hi} N, where only the default floor of 1e-6 would be left (weights of 1e12); set `floor` to the smallest error the sensor has (e.g. its resolution), or fit a model that stays positive",
+            cable.index
+        ));
+    }
+    Ok(())
 }

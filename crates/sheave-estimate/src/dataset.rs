@@ -13,6 +13,9 @@ pub struct DatasetError {
     pub file: String,
     /// 1-based line in the file (the header is line 1), 0 when not about a line.
     pub line: usize,
+    /// 1-based data row (the first row after the header is row 1), when the problem
+    /// is about one; differs from `line - 1` after a quoted cell holding a newline.
+    pub row: Option<usize>,
     /// The column, when the problem is about one.
     pub column: Option<String>,
     /// What is wrong.
@@ -26,8 +29,8 @@ impl fmt::Display for DatasetError {
         write!(f, "{}", self.file)?;
         if self.line > 0 {
             write!(f, ":{}", self.line)?;
-            if self.line > 1 {
-                write!(f, " (row {})", self.line - 1)?;
+            if let Some(r) = self.row {
+                write!(f, " (row {r})")?;
             }
         }
         if let Some(c) = &self.column {
@@ -51,6 +54,22 @@ pub struct Dataset {
     index: HashMap<String, usize>,
     data: Vec<f64>,
     lines: Vec<usize>,
+    /// 1-based data-row number of each row in its file.
+    rows: Vec<usize>,
+}
+
+/// At most this many characters of a cell are echoed in an error message.
+const ECHO_CHARS: usize = 40;
+
+/// A cell as echoed in an error message: whole when short, else its first
+/// [`ECHO_CHARS`] characters and its length.
+fn echo(cell: &str) -> String {
+    if cell.chars().count() <= ECHO_CHARS {
+        cell.to_string()
+    } else {
+        let head: String = cell.chars().take(ECHO_CHARS).collect();
+        format!("{head}... ({} bytes)", cell.len())
+    }
 }
 
 impl Dataset {
@@ -62,6 +81,7 @@ impl Dataset {
             file: file.clone(),
             line: 0,
             column: None,
+            row: None,
             message: format!("cannot read the dataset: {e}"),
             hint: "check the path".into(),
         })?;
@@ -73,6 +93,7 @@ impl Dataset {
         let err = |line: usize, column: Option<&str>, message: String, hint: &str| DatasetError {
             file: file.to_string(),
             line,
+            row: None,
             column: column.map(str::to_string),
             message,
             hint: hint.to_string(),
@@ -123,17 +144,41 @@ impl Dataset {
         let mut data = Vec::new();
         let mut lines = Vec::new();
         let mut last_t = f64::NEG_INFINITY;
-        for rec in rdr.records() {
+        let mut rows = Vec::new();
+        for (r, rec) in rdr.records().enumerate() {
+            let at_row = |e: DatasetError| DatasetError {
+                row: Some(r + 1),
+                ..e
+            };
             let rec = rec.map_err(|e| {
-                let line = e.position().map(|p| p.line() as usize).unwrap_or(0);
-                err(
-                    line,
-                    None,
-                    format!("malformed CSV row: {e}"),
-                    "give every row as many cells as the header has columns",
-                )
+                let pos = e.position().cloned();
+                let line = pos.as_ref().map(|p| p.line() as usize).unwrap_or(0);
+                // The record the reader could not split: an odd number of quotes from
+                // its start on is a quote that never closes (the reader then takes the
+                // rest of the file as one cell, and reports a cell count).
+                let rest = pos
+                    .as_ref()
+                    .and_then(|p| text.get(p.byte() as usize..))
+                    .unwrap_or("");
+                let quotes = rest.bytes().filter(|&b| b == b'"').count();
+                at_row(if quotes % 2 == 1 {
+                    err(
+                        line,
+                        None,
+                        "a quoted cell starting on this row is never closed (unterminated quote)".into(),
+                        "close the quote with `\"`, or remove it",
+                    )
+                } else {
+                    err(
+                        line,
+                        None,
+                        format!("malformed CSV row: {e}"),
+                        "give every row as many cells as the header has columns",
+                    )
+                })
             })?;
             let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            let err = |line, column, message, hint| at_row(err(line, column, message, hint));
             for (k, cell) in rec.iter().enumerate() {
                 let v = if cell.is_empty() {
                     f64::NAN
@@ -144,7 +189,7 @@ impl Dataset {
                             return Err(err(
                                 line,
                                 Some(&columns[k]),
-                                format!("`{cell}` is not a finite number"),
+                                format!("`{}` is not a finite number", echo(cell)),
                                 "give a finite number in SI units, or leave the cell empty if the value is missing",
                             ));
                         }
@@ -152,7 +197,7 @@ impl Dataset {
                             return Err(err(
                                 line,
                                 Some(&columns[k]),
-                                format!("`{cell}` is not a number"),
+                                format!("`{}` is not a number", echo(cell)),
                                 "give a number in SI units, or leave the cell empty if the value is missing",
                             ));
                         }
@@ -179,6 +224,7 @@ impl Dataset {
             }
             last_t = t;
             lines.push(line);
+            rows.push(r + 1);
         }
         Ok(Dataset {
             source: file.to_string(),
@@ -186,6 +232,7 @@ impl Dataset {
             index,
             data,
             lines,
+            rows,
         })
     }
 
@@ -241,6 +288,7 @@ impl Dataset {
         DatasetError {
             file: self.source.clone(),
             line: self.lines.get(row).copied().unwrap_or(0),
+            row: self.rows.get(row).copied(),
             column: col.map(|c| self.columns[c].clone()),
             message,
             hint: hint.to_string(),
@@ -252,6 +300,7 @@ impl Dataset {
         DatasetError {
             file: self.source.clone(),
             line: 1,
+            row: None,
             column: Some(name.to_string()),
             message: format!("the column is missing, and {needed_by} needs it"),
             hint: format!(
@@ -266,9 +315,11 @@ impl Dataset {
         let n = self.columns.len();
         let mut data = Vec::with_capacity(rows.len() * n);
         let mut lines = Vec::with_capacity(rows.len());
+        let mut numbers = Vec::with_capacity(rows.len());
         for &r in rows {
             data.extend_from_slice(self.row(r));
             lines.push(self.lines[r]);
+            numbers.push(self.rows[r]);
         }
         Dataset {
             source: source.to_string(),
@@ -276,6 +327,58 @@ impl Dataset {
             index: self.index.clone(),
             data,
             lines,
+            rows: numbers,
+        }
+    }
+
+    /// Checks that every column is one the dataset format knows for `robot`
+    /// (docs/datasets.md): `t`, `segment`, `payload`, `l_<i>`, `sigma_<i>`, `tau_<i>`,
+    /// `laser_<i>` for a cable `i` of the robot, `roll`, `pitch`, `yaw`, `gt_*` and
+    /// `cmd_*` pose columns, or a column a channel of `set` reads. Anything else (a
+    /// typo, `l_5` on a 4-cable robot) is an error naming the column: it would
+    /// otherwise be ignored without a word.
+    pub fn check_columns(
+        &self,
+        robot: &sheave_model::Robot,
+        set: &crate::ChannelSet,
+    ) -> Result<(), DatasetError> {
+        const POSE: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+        let known = |c: &str| -> bool {
+            if matches!(c, "t" | "segment" | "payload" | "roll" | "pitch" | "yaw") {
+                return true;
+            }
+            for prefix in ["gt_", "cmd_"] {
+                if c.strip_prefix(prefix).is_some_and(|p| POSE.contains(&p)) {
+                    return true;
+                }
+            }
+            for prefix in ["l_", "sigma_", "tau_", "laser_"] {
+                if let Some(i) = c.strip_prefix(prefix)
+                    && let Ok(i) = i.parse::<usize>()
+                    && robot.cable(i).is_some()
+                    && i.to_string() == c[prefix.len()..]
+                {
+                    return true;
+                }
+            }
+            set.specs.iter().any(|s| {
+                s.channel.measurement_column() == c || s.channel.aux_column().as_deref() == Some(c)
+            })
+        };
+        match self.columns.iter().find(|c| !known(c)) {
+            None => Ok(()),
+            Some(c) => Err(DatasetError {
+                file: self.source.clone(),
+                line: 1,
+                row: None,
+                column: Some(c.clone()),
+                message: format!(
+                    "the column is not a dataset column for robot `{}` (cables 1 to {})",
+                    robot.name,
+                    robot.cable_count()
+                ),
+                hint: "rename or remove the column; docs/datasets.md lists the columns".into(),
+            }),
         }
     }
 

@@ -59,6 +59,14 @@ pub trait ErrorModel: Send + Sync + Debug {
         Ok(())
     }
 
+    /// The smallest tension in `[lo, hi]` (N) at which the model's own expression,
+    /// before its `floor`, is zero or negative, if there is one: there the floor alone
+    /// gives `e` (docs/error-models.md, "Floors"). The default says none.
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        let _ = (lo, hi);
+        None
+    }
+
     /// Residual weight `1 / e^2` (vanishes, never NaN or inf, as `e -> inf`) and
     /// termination tolerance `T = e`.
     fn weight_and_tolerance(&self, aux: Option<f64>) -> Result<(f64, f64), ErrorModelError> {
@@ -156,6 +164,16 @@ impl ErrorModel for Linear {
         let tau = tension(aux, "linear")?;
         Ok((self.a + self.b * tau).max(self.floor))
     }
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        // A line is not positive on an end of the interval, or nowhere.
+        if self.a + self.b * lo <= 0.0 {
+            Some(lo)
+        } else if self.a + self.b * hi <= 0.0 {
+            Some(-self.a / self.b)
+        } else {
+            None
+        }
+    }
     fn validate(&self) -> Result<(), String> {
         finite_params("linear", &[("a", self.a), ("b", self.b)])?;
         positive_floor("linear", self.floor)
@@ -189,6 +207,19 @@ impl ErrorModel for Inverse {
         }
         // c / tau may overflow to +inf for a tiny tau: that is a zero weight, not NaN.
         Ok((self.c / tau + self.d).max(self.floor))
+    }
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        // With c >= 0, c / tau + d falls as tau grows: its smallest value is at hi.
+        if hi > 0.0 && self.c / hi + self.d <= 0.0 {
+            let lo = lo.max(f64::MIN_POSITIVE);
+            Some(if self.c / lo + self.d <= 0.0 {
+                lo
+            } else {
+                -self.c / self.d
+            })
+        } else {
+            None
+        }
     }
     fn validate(&self) -> Result<(), String> {
         finite_params("inverse", &[("c", self.c), ("d", self.d)])?;
@@ -226,6 +257,16 @@ impl ErrorModel for Polynomial {
             self.floor
         } else {
             e.max(self.floor)
+        })
+    }
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        // Sampled at 257 points (assumed fine enough for the low degrees fitted).
+        (0..=256).map(|k| lo + (hi - lo) * k as f64 / 256.0).find(|&tau| {
+            self.coefficients
+                .iter()
+                .rev()
+                .fold(0.0, |acc, c| acc * tau + c)
+                <= 0.0
         })
     }
     fn validate(&self) -> Result<(), String> {

@@ -86,6 +86,9 @@ pub struct Workspace {
     pub effects: RowEffects,
 }
 
+/// The pose coordinates' names, in pose-vector order.
+const POSE_NAMES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
 /// Where the first sample of a segment starts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum InitialGuess {
@@ -110,6 +113,67 @@ pub struct SampleEstimate {
     /// With tension-driven effects on: some cable's tension was missing, slack or
     /// negative at this sample, so its corrections were off (`docs/effects.md`).
     pub tension_fallback: bool,
+    /// Channels whose tension-dependent weight was set to zero at this sample because
+    /// their tension cell was empty, zero or negative (a slack cable's length says
+    /// little; docs/estimation.md, "Slack and missing tensions").
+    pub slack_channels: u32,
+    /// Why a converged solve is still not a good estimate, if it is not one
+    /// (docs/estimation.md, "Implausible estimates").
+    pub implausible: Option<Implausible>,
+    /// The pose covariance and observability at the solution, when the estimator was
+    /// asked for diagnostics ([`Estimator::with_diagnostics`]).
+    pub diagnostics: Option<Diagnostics>,
+}
+
+/// Why a solve that met a convergence criterion is still not a good estimate.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Implausible {
+    /// The pose lies outside the robot's frame: beyond the box of the frame anchors
+    /// and the home position, grown by its largest side on every side (assumed, so
+    /// that only readings that belong to no pose of the robot trip it).
+    OutsideFrame,
+    /// A cable-length reading is zero or negative: no cable has such a length, so the
+    /// sample's readings belong to no pose (the solve may still find a least-squares
+    /// pose that looks converged).
+    ImpossibleReading,
+}
+
+impl Implausible {
+    /// Name used in files and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Implausible::OutsideFrame => "outside_frame",
+            Implausible::ImpossibleReading => "impossible_reading",
+        }
+    }
+}
+
+/// Default limits of a well-determined pose: 1 cm in position, 1 degree in
+/// orientation (assumed: the accuracy a cable robot's user expects from an estimate).
+pub const SIGMA_LIMITS: [f64; 2] = [0.01, 0.017453292519943295];
+
+/// Covariance figures of one sample at its solution (docs/estimation.md,
+/// "Diagnostics").
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Diagnostics {
+    /// Standard deviations of `[x, y, z, roll, pitch, yaw]` (m, rad): the square
+    /// roots of the diagonal of `(J^T W J)^-1` at the solution; `None` when `J^T W J`
+    /// is singular there.
+    pub sigma: Option<[f64; 6]>,
+    /// Numerical rank of `J^T W J` at the solution.
+    pub rank: usize,
+    /// The standard deviation along the worst-determined direction, in units of the
+    /// limits ([`SIGMA_LIMITS`] unless set otherwise): `1 / sqrt(lambda_min(S H S))`
+    /// with `H = J^T W J` and `S = diag(limits)`; `+inf` when `H` is singular.
+    pub weakness: f64,
+    /// Index (0 to 5 for x, y, z, roll, pitch, yaw) of the coordinate that dominates
+    /// the worst-determined direction.
+    pub weakest: usize,
+    /// `weakness > 1`: some direction's standard deviation exceeds its limit.
+    pub poorly_determined: bool,
+    /// `r^T W r`, the sum of the squared whitened residuals at the solution.
+    pub chi2: f64,
 }
 
 /// Figures over a run, as `sheave estimate` prints them (SI units; times in us).
@@ -137,11 +201,46 @@ pub struct Summary {
     pub time_max_us: f64,
     /// Samples with a complete ground-truth pose (the error figures are over these).
     pub gt_samples: usize,
-    /// Samples whose tension-driven effect corrections were off for some cable
-    /// (missing, slack or negative tension; 0 without such effects).
+    /// Samples at which some cable's tension was missing, slack or negative: its
+    /// tension-driven effect corrections were off, or the channels whose error model
+    /// reads that tension had weight zero (docs/estimation.md, "Slack and missing
+    /// tensions").
     pub slack_tension_samples: usize,
+    /// Converged samples that are still not good estimates ([`Implausible`]); they
+    /// count as failures in `converged` and `failures`.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub implausible_samples: usize,
+    /// With diagnostics: samples whose covariance says the pose is poorly determined
+    /// ([`Diagnostics::poorly_determined`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub poorly_determined_samples: Option<usize>,
+    /// With diagnostics: how often each coordinate was the weakest among the poorly
+    /// determined samples.
+    #[serde(skip_serializing_if = "std::collections::BTreeMap::is_empty")]
+    pub weakest: std::collections::BTreeMap<String, usize>,
     /// Failed solves by status name.
     pub failures: std::collections::BTreeMap<String, usize>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+impl SampleEstimate {
+    /// The solve converged to a plausible pose: a good estimate by the solver's and
+    /// the plausibility checks' measure.
+    pub fn good(&self) -> bool {
+        self.report.status.converged() && self.implausible.is_none()
+    }
+
+    /// The status name written in files: the solver's stop reason, or the
+    /// [`Implausible`] reason of a converged but implausible solve.
+    pub fn status_name(&self) -> &'static str {
+        match self.implausible {
+            Some(i) if self.report.status.converged() => i.name(),
+            _ => self.report.status.name(),
+        }
+    }
 }
 
 impl Summary {
@@ -166,14 +265,23 @@ impl Summary {
         let (pm, px) = mean_max(&|e| e.position_error);
         let (om, ox) = mean_max(&|e| e.orientation_error);
         let mut failures = std::collections::BTreeMap::new();
-        for e in est.iter().filter(|e| !e.report.status.converged()) {
-            *failures
-                .entry(e.report.status.name().to_string())
-                .or_insert(0) += 1;
+        for e in est.iter().filter(|e| !e.good()) {
+            *failures.entry(e.status_name().to_string()).or_insert(0) += 1;
+        }
+        let diag = est.iter().any(|e| e.diagnostics.is_some());
+        let mut weakest = std::collections::BTreeMap::new();
+        let mut poor = 0;
+        for d in est.iter().filter_map(|e| e.diagnostics) {
+            if d.poorly_determined {
+                poor += 1;
+                *weakest
+                    .entry(POSE_NAMES[d.weakest].to_string())
+                    .or_insert(0) += 1;
+            }
         }
         Summary {
             samples: n,
-            converged: est.iter().filter(|e| e.report.status.converged()).count() as f64 / nf,
+            converged: est.iter().filter(|e| e.good()).count() as f64 / nf,
             pos_err_mean: pm,
             pos_err_max: px,
             ori_err_mean: om,
@@ -183,7 +291,16 @@ impl Summary {
             time_mean_us: est.iter().map(|e| e.time_ns as f64).sum::<f64>() / nf / 1e3,
             time_max_us: est.iter().map(|e| e.time_ns).max().unwrap_or(0) as f64 / 1e3,
             gt_samples: est.iter().filter(|e| e.position_error.is_some()).count(),
-            slack_tension_samples: est.iter().filter(|e| e.tension_fallback).count(),
+            slack_tension_samples: est
+                .iter()
+                .filter(|e| e.tension_fallback || e.slack_channels > 0)
+                .count(),
+            implausible_samples: est
+                .iter()
+                .filter(|e| e.implausible.is_some() && e.report.status.converged())
+                .count(),
+            poorly_determined_samples: diag.then_some(poor),
+            weakest,
             failures,
         }
     }
@@ -214,6 +331,27 @@ pub struct Estimator<S: Solver = AnySolver> {
     effects: Option<EffectModel>,
     /// Start of each segment.
     pub initial: InitialGuess,
+    /// Compute [`Diagnostics`] and whitened residuals after every solve.
+    diagnostics: bool,
+    /// The limits of a well-determined pose (m, rad), [`SIGMA_LIMITS`] by default.
+    pub sigma_limits: [f64; 2],
+    /// The box a plausible pose lies in ([`Implausible::OutsideFrame`]): lower and
+    /// upper corners (m).
+    frame_box: [Vector3<f64>; 2],
+}
+
+/// The box of the frame anchors and the home position, grown by its largest side on
+/// every side ([`Implausible::OutsideFrame`]).
+fn frame_box(robot: &Robot) -> [Vector3<f64>; 2] {
+    let mut lo = robot.home.position;
+    let mut hi = lo;
+    for c in &robot.cables {
+        let d = c.anchor.entry_point();
+        lo = lo.inf(&d);
+        hi = hi.sup(&d);
+    }
+    let grow = (hi - lo).max();
+    [lo.add_scalar(-grow), hi.add_scalar(grow)]
 }
 
 impl Estimator<AnySolver> {
@@ -234,6 +372,7 @@ impl<S: Solver> Estimator<S> {
                 kind: s.channel.residual_kind(),
             })
             .collect();
+        let frame_box = frame_box(&robot);
         Estimator {
             robot,
             set,
@@ -241,7 +380,65 @@ impl<S: Solver> Estimator<S> {
             solver,
             effects: None,
             initial: InitialGuess::CommandOrHome,
+            diagnostics: false,
+            sigma_limits: SIGMA_LIMITS,
+            frame_box,
         }
+    }
+
+    /// The same estimator computing, after every solve of [`Estimator::estimate`],
+    /// the pose covariance at the solution and the whitened residuals
+    /// ([`Diagnostics`], [`Estimator::estimate_with_residuals`]); one more evaluation per sample, the
+    /// solve itself is unchanged.
+    pub fn with_diagnostics(mut self, on: bool) -> Self {
+        self.diagnostics = on;
+        self
+    }
+
+    /// Whether a converged pose is plausible for this robot.
+    pub fn plausibility(&self, x: &PoseVector) -> Option<Implausible> {
+        let [lo, hi] = &self.frame_box;
+        let inside = (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
+        (!inside).then_some(Implausible::OutsideFrame)
+    }
+
+    /// The covariance figures and whitened residuals (`r_i sqrt(w_i)`, into
+    /// `whitened`, one per channel) at pose `x` with the measurements in `ws`. Not
+    /// allocation-free (an eigen-decomposition); meant for after a solve.
+    pub fn diagnose_in(
+        &self,
+        ws: &mut Workspace,
+        x: &PoseVector,
+        whitened: &mut [f64],
+    ) -> Result<Diagnostics, EvalError> {
+        let (robot, effects) = match &self.effects {
+            Some(m) => (m.robot(), Some((m, &ws.effects))),
+            None => (&self.robot, None),
+        };
+        let mut p = SampleProblem {
+            robot,
+            set: &self.set,
+            compiled: &self.compiled,
+            z: &ws.z,
+            w: &ws.w,
+            tol: &ws.tol,
+            cache: &mut ws.cache,
+            effects,
+        };
+        let mut h = nalgebra::Matrix6::<f64>::zeros();
+        let mut chi2 = 0.0;
+        let mut k = 0;
+        p.evaluate(x, |r: Residual| {
+            let j = nalgebra::Vector6::from_row_slice(&r.row);
+            h += r.weight * j * j.transpose();
+            let wr = r.value * r.weight.sqrt();
+            chi2 += wr * wr;
+            if let Some(slot) = whitened.get_mut(k) {
+                *slot = wr;
+            }
+            k += 1;
+        })?;
+        Ok(diagnostics_of(&h, chi2, self.sigma_limits))
     }
 
     /// The same estimator with the effect model `model` added to its predictions
@@ -347,7 +544,9 @@ impl<S: Solver> Estimator<S> {
         cols: &[Columns],
         ws: &mut Workspace,
         prepared: Option<&Prepared>,
-    ) -> Result<(), DatasetError> {
+    ) -> Result<(u32, bool), DatasetError> {
+        let mut slack = 0;
+        let mut impossible = false;
         let value = |col: usize| match prepared {
             Some(p) => p.value(data, row, col),
             None => data.value(row, col),
@@ -355,8 +554,14 @@ impl<S: Solver> Estimator<S> {
         if let Some(p) = prepared {
             p.fill(row, &mut ws.effects);
         }
-        for (k, (c, s)) in cols.iter().zip(&self.set.specs).enumerate() {
+        for (k, ((c, s), comp)) in cols
+            .iter()
+            .zip(&self.set.specs)
+            .zip(&self.compiled)
+            .enumerate()
+        {
             let z = value(c.measurement);
+            impossible |= matches!(comp.builtin, Some(Builtin::CableLength(_))) && z <= 0.0;
             if z.is_nan() {
                 return Err(data.error_at(
                     row,
@@ -368,32 +573,29 @@ impl<S: Solver> Estimator<S> {
                     "fill the cell, or drop the channel from the error-model file",
                 ));
             }
-            let aux = match c.aux {
-                Some(a) => {
-                    let v = value(a);
-                    if v.is_nan() {
-                        return Err(data.error_at(
-                            row,
-                            Some(a),
-                            format!(
-                                "the tension is empty, but the error model of `{}` needs it",
-                                s.channel.label()
-                            ),
-                            "fill the cell, or use a constant error model",
-                        ));
-                    }
-                    Some(v)
+            // An empty, zero or negative tension (a slack cable, or a load cell below
+            // its offset) gives the channels that read it weight zero: the sample is
+            // estimated from the others (docs/estimation.md, "Slack and missing
+            // tensions").
+            let (w, t) = match c.aux.map(value) {
+                Some(tau) if !(tau > 0.0) => {
+                    slack += 1;
+                    (0.0, f64::INFINITY)
                 }
-                None => None,
+                aux => s.error.weight_and_tolerance(aux).map_err(|e| {
+                    data.error_at(
+                        row,
+                        c.aux.or(Some(c.measurement)),
+                        format!("channel `{}`: {e}", s.channel.label()),
+                        "correct the error model so that it gives a positive, finite error over the logged tensions (docs/error-models.md)",
+                    )
+                })?,
             };
-            let (w, t) = s.error.weight_and_tolerance(aux).map_err(|e| {
-                data.error_at(row, c.aux.or(Some(c.measurement)), format!("channel `{}`: {e}", s.channel.label()), "drop slack-cable samples, or use a linear or constant error model that is defined at zero tension")
-            })?;
             ws.z[k] = z;
             ws.w[k] = w;
             ws.tol[k] = t;
         }
-        Ok(())
+        Ok((slack, impossible))
     }
 
     fn initial_pose(&self, data: &Dataset, row: usize) -> PoseVector {
@@ -401,7 +603,7 @@ impl<S: Solver> Estimator<S> {
             InitialGuess::Pose(p) => p.to_vector(),
             InitialGuess::CommandOrHome => {
                 let mut x = self.robot.home.to_vector();
-                for (k, n) in ["x", "y", "z", "roll", "pitch", "yaw"].iter().enumerate() {
+                for (k, n) in POSE_NAMES.iter().enumerate() {
                     if let Some(c) = data.column(&format!("cmd_{n}")) {
                         let v = data.value(row, c);
                         if v.is_finite() {
@@ -425,28 +627,73 @@ impl<S: Solver> Estimator<S> {
         data: &Dataset,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<SampleEstimate>, DatasetError> {
+        Ok(self.run(data, progress, false)?.0)
+    }
+
+    /// As [`Estimator::estimate_with_progress`], also returning the whitened
+    /// residuals `r_i sqrt(w_i)` at each solution, row-major (sample by sample, one
+    /// per channel in residual order); empty unless diagnostics are on
+    /// ([`Estimator::with_diagnostics`]). A sample whose solve failed before a first
+    /// evaluation has no residuals: its entries are NaN.
+    pub fn estimate_with_residuals(
+        &self,
+        data: &Dataset,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError> {
+        self.run(data, progress, self.diagnostics)
+    }
+
+    fn run(
+        &self,
+        data: &Dataset,
+        progress: &(dyn Fn(u64) + Sync),
+        keep_residuals: bool,
+    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError> {
+        data.check_columns(&self.robot, &self.set)?;
         let cols = self.columns(data)?;
         let prepared = self.effects.as_ref().map(|m| m.prepare(data)).transpose()?;
         let prepared = prepared.as_ref();
         let uses_tensions = self.effects.as_ref().is_some_and(|m| m.uses_tensions());
         let gt = data.pose_columns("gt_");
         let segments = data.segments();
-        let parts: Vec<Result<Vec<SampleEstimate>, DatasetError>> = segments
+        let m = self.set.specs.len();
+        type Part = Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError>;
+        let parts: Vec<Part> = segments
             .par_iter()
             .map(|seg| {
                 let mut ws = self.workspace();
                 let mut out = Vec::with_capacity(seg.len());
+                let mut residuals = Vec::new();
+                let mut whitened = vec![f64::NAN; m];
                 let mut x = self.initial_pose(data, seg.start);
                 for row in seg.clone() {
-                    self.load_row(data, row, &cols, &mut ws, prepared)?;
+                    let (slack_channels, impossible) =
+                        self.load_row(data, row, &cols, &mut ws, prepared)?;
                     let t0 = Instant::now();
                     let report = self.solve_in(&mut ws, &x);
                     let time_ns = t0.elapsed().as_nanos() as u64;
-                    // Warm start from the last good estimate; a failed solve does not
-                    // poison the next sample.
-                    if report.status.converged() {
+                    let implausible = if !report.status.converged() {
+                        None
+                    } else if impossible {
+                        Some(Implausible::ImpossibleReading)
+                    } else {
+                        self.plausibility(&report.pose)
+                    };
+                    // Warm start from the last good estimate; a failed or implausible
+                    // solve does not poison the next sample.
+                    if report.status.converged() && implausible.is_none() {
                         x = report.pose;
                     }
+                    let diagnostics = if self.diagnostics {
+                        whitened.iter_mut().for_each(|v| *v = f64::NAN);
+                        let d = self.diagnose_in(&mut ws, &report.pose, &mut whitened).ok();
+                        if keep_residuals {
+                            residuals.extend_from_slice(&whitened);
+                        }
+                        d
+                    } else {
+                        None
+                    };
                     let (pe, oe) = match gt {
                         Some(g) => {
                             let gv = PoseVector::from_fn(|k, _| match prepared {
@@ -470,20 +717,61 @@ impl<S: Solver> Estimator<S> {
                         orientation_error: oe,
                         tension_fallback: uses_tensions
                             && ws.effects.cables.iter().any(|c| !c.usable),
+                        slack_channels,
+                        implausible,
+                        diagnostics,
                     });
                     if out.len() % 256 == 0 {
                         progress(256);
                     }
                 }
                 progress((out.len() % 256) as u64);
-                Ok(out)
+                Ok((out, residuals))
             })
             .collect();
         let mut all = Vec::with_capacity(data.len());
+        let mut res = Vec::new();
         for p in parts {
-            all.extend(p?);
+            let (e, r) = p?;
+            all.extend(e);
+            res.extend(r);
         }
-        Ok(all)
+        Ok((all, res))
+    }
+}
+
+/// Covariance figures from `H = J^T W J` at the solution and `chi2 = r^T W r`.
+fn diagnostics_of(h: &nalgebra::Matrix6<f64>, chi2: f64, limits: [f64; 2]) -> Diagnostics {
+    let (cov, rank) = crate::solver::covariance(h);
+    let sigma = cov.and_then(|c| {
+        let s: [f64; 6] = std::array::from_fn(|k| c[(k, k)].max(0.0).sqrt());
+        s.iter().all(|v| v.is_finite()).then_some(s)
+    });
+    // S H S with S = diag(limits): its eigenvalues are the inverse squared standard
+    // deviations along its eigenvectors, measured in units of the limits.
+    let scale = |k: usize| if k < 3 { limits[0] } else { limits[1] };
+    let hs = nalgebra::Matrix6::from_fn(|a, b| h[(a, b)] * scale(a) * scale(b));
+    let eig = hs.symmetric_eigen();
+    let (imin, lmin) = eig
+        .eigenvalues
+        .iter()
+        .copied()
+        .enumerate()
+        .fold((0, f64::INFINITY), |m, (k, v)| if v < m.1 { (k, v) } else { m });
+    let v = eig.eigenvectors.column(imin);
+    let weakest = (0..6).fold(0, |m, k| if v[k].abs() > v[m].abs() { k } else { m });
+    let weakness = if rank == 6 && lmin > 0.0 && lmin.is_finite() {
+        1.0 / lmin.sqrt()
+    } else {
+        f64::INFINITY
+    };
+    Diagnostics {
+        sigma,
+        rank,
+        weakness,
+        weakest,
+        poorly_determined: !(weakness <= 1.0),
+        chi2,
     }
 }
 

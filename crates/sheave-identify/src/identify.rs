@@ -3,6 +3,9 @@
 
 use crate::fit::{Bins, Fit, bin_peaks, fit_inverse, fit_linear, fit_polynomial, kde_weights};
 use serde::Serialize;
+use sheave_estimate::channel::{AhrsPitch, AhrsRoll, AhrsYaw, CableLength, Channel, SwivelAngle};
+use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
+use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
 use sheave_estimate::{Dataset, DatasetError};
 use sheave_model::{Pose, PoseVector, Robot, wrap_angle};
 
@@ -80,6 +83,7 @@ pub fn error_samples(
                     return Err(DatasetError {
                         file: data.source().to_string(),
                         line: 1,
+                        row: None,
                         column: Some(data.columns()[col].clone()),
                         message: format!("cable {} has a point anchor, which has no swivel angle", c.index),
                         hint: "drop the column, or give the cable a swivel_pulley anchor in the robot file".into(),
@@ -149,6 +153,19 @@ pub fn error_samples(
                 (Quantity::Ahrs(a), _) => wrap_angle(z - gv[3 + a]),
                 _ => unreachable!("cable channels carry their cable"),
             };
+            if !(e.abs() <= PLAUSIBLE_ERROR[1]) {
+                return Err(data.error_at(
+                    row,
+                    Some(*col),
+                    format!(
+                        "the error of `{}` at the ground-truth pose is {e:e} {}, beyond any plausible measurement error ({:e})",
+                        s.label,
+                        q.unit(),
+                        PLAUSIBLE_ERROR[1]
+                    ),
+                    "check the gt_* cells of this row: the pose must lie in the robot's workspace",
+                ));
+            }
             s.signed.push(e);
             if let Some(tc) = tcol {
                 let tau = data.value(row, *tc);
@@ -288,73 +305,133 @@ pub fn identify(samples: Vec<ErrorSamples>, opt: &Options) -> Vec<ChannelModels>
         .collect()
 }
 
+/// Checks that every identified figure is finite; the message names the channel.
+pub fn check_finite(models: &[ChannelModels]) -> Result<(), String> {
+    for m in models {
+        let mut values = vec![("std", m.std), ("floor", m.floor)];
+        for (name, f) in [
+            ("linear", &m.linear),
+            ("inverse", &m.inverse),
+            ("polynomial", &m.polynomial),
+        ] {
+            if let Some(f) = f {
+                values.extend(f.coefficients.iter().map(|c| (name, *c)));
+            }
+        }
+        if let Some((name, v)) = values.into_iter().find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "the identified `{name}` model of `{}` is not finite ({v}); check the measurements, tensions and gt_* columns for extreme values",
+                m.samples.label
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The model kinds written as files.
 pub const KINDS: [&str; 4] = ["constant", "linear", "inverse", "polynomial"];
 
-fn g(x: f64) -> String {
-    format!("{x:.6e}")
+/// `x` rounded to 7 significant digits: the precision the model files carry.
+fn g(x: f64) -> f64 {
+    format!("{x:.6e}").parse().unwrap_or(x)
+}
+
+/// A comment line's text: one line, control characters escaped (a path may hold a
+/// newline).
+fn comment(text: &str) -> String {
+    text.chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
+/// `v` as an inline TOML value (a string quoted and escaped, a table `{ ... }`).
+fn value<T: Serialize + ?Sized>(v: &T) -> Result<String, toml::ser::Error> {
+    let mut out = String::new();
+    v.serialize(toml::ser::ValueSerializer::new(&mut out))?;
+    Ok(out)
+}
+
+/// The channel a set of error samples belongs to, as an estimator channel.
+pub fn channel_of(samples: &ErrorSamples) -> Box<dyn Channel> {
+    let cable = samples.cable.unwrap_or(0);
+    match samples.quantity {
+        Quantity::CableLength => Box::new(CableLength { cable }),
+        Quantity::SwivelAngle => Box::new(SwivelAngle { cable }),
+        Quantity::Ahrs(0) => Box::new(AhrsRoll {}),
+        Quantity::Ahrs(1) => Box::new(AhrsPitch {}),
+        Quantity::Ahrs(_) => Box::new(AhrsYaw {}),
+    }
 }
 
 /// The error-model file (TOML, SI) of one kind: tension models for cable channels,
 /// constants for the AHRS (and for any channel whose fit failed, with a comment).
+/// Keys and values are serialised (never formatted by hand), so any robot name or
+/// data path gives a valid file; numbers carry 7 significant digits. A standard
+/// deviation below the plausible range of the error-model files (noise-free data) is
+/// written as its lower end, [`PLAUSIBLE_ERROR`]`[0]`.
 pub fn model_file(
     robot: &Robot,
     models: &[ChannelModels],
     kind: &str,
     opt: &Options,
     source: &str,
-) -> String {
+) -> Result<String, String> {
+    let ser = |e: toml::ser::Error| format!("cannot serialise the {kind} error models: {e}");
     let mut s = format!(
-        "# Error models identified by `sheave fit-errors` from {source}\n# kind: {kind}; bins of {} N, bin peaks fitted by KDE-weighted least squares.\n# SI units: m for cable lengths, rad for angles, N for tensions.\nrobot = \"{}\"\ndescription = \"{kind} error models identified from {source}\"\n",
-        opt.bin, robot.name
+        "# Error models identified by `sheave fit-errors` from {}\n# kind: {kind}; bins of {} N, bin peaks fitted by KDE-weighted least squares.\n# SI units: m for cable lengths, rad for angles, N for tensions.\n",
+        comment(source),
+        opt.bin
     );
+    s += &format!(
+        "robot = {}\ndescription = {}\n",
+        value(&robot.name).map_err(ser)?,
+        value(&format!("{kind} error models identified from {source}")).map_err(ser)?
+    );
+    let min_e = PLAUSIBLE_ERROR[0];
     for m in models {
-        let q = m.samples.quantity;
-        let measure = match m.samples.cable {
-            Some(c) => format!("{{ type = \"{}\", cable = {c} }}", q.channel_type()),
-            None => format!("{{ type = \"{}\" }}", q.channel_type()),
-        };
-        let constant = format!("{{ type = \"constant\", std = {} }}", g(m.std.max(1e-12)));
-        let (error, comment) = match (kind, m.bins.is_some()) {
+        let constant: Box<dyn ErrorModel> = Box::new(Constant {
+            std: g(m.std.max(min_e)),
+        });
+        let floor = g(m.floor.max(min_e));
+        let (error, note): (Box<dyn ErrorModel>, String) = match (kind, m.bins.is_some()) {
             (_, false) | ("constant", _) => (
                 constant,
                 format!("std of {} samples", m.samples.signed.len()),
             ),
             ("linear", true) => match &m.linear {
                 Some(f) => (
-                    format!(
-                        "{{ type = \"linear\", a = {}, b = {}, floor = {} }}",
-                        g(f.coefficients[0]),
-                        g(f.coefficients[1]),
-                        g(m.floor)
-                    ),
+                    Box::new(Linear {
+                        a: g(f.coefficients[0]),
+                        b: g(f.coefficients[1]),
+                        floor,
+                    }),
                     quality(f),
                 ),
                 None => (constant, "linear fit failed: constant std instead".into()),
             },
             ("inverse", true) => match &m.inverse {
                 Some(f) => (
-                    format!(
-                        "{{ type = \"inverse\", c = {}, d = {}, floor = {} }}",
-                        g(f.coefficients[0]),
-                        g(f.coefficients[1]),
-                        g(m.floor)
-                    ),
+                    Box::new(Inverse {
+                        c: g(f.coefficients[0]),
+                        d: g(f.coefficients[1]),
+                        floor,
+                    }),
                     quality(f),
                 ),
                 None => (constant, "inverse fit failed: constant std instead".into()),
             },
             (_, true) => match &m.polynomial {
                 Some(f) => (
-                    format!(
-                        "{{ type = \"polynomial\", coefficients = [{}], floor = {} }}",
-                        f.coefficients
-                            .iter()
-                            .map(|c| g(*c))
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        g(m.floor)
-                    ),
+                    Box::new(Polynomial {
+                        coefficients: f.coefficients.iter().map(|c| g(*c)).collect(),
+                        floor,
+                    }),
                     quality(f),
                 ),
                 None => (
@@ -364,11 +441,14 @@ pub fn model_file(
             },
         };
         s += &format!(
-            "\n# {}: {comment}\n[[channel]]\nmeasure = {measure}\nerror = {error}\n",
-            m.samples.label
+            "\n# {}: {}\n[[channel]]\nmeasure = {}\nerror = {}\n",
+            m.samples.label,
+            comment(&note),
+            value(channel_of(&m.samples).as_ref()).map_err(ser)?,
+            value(error.as_ref()).map_err(ser)?
         );
     }
-    s
+    Ok(s)
 }
 
 fn quality(f: &Fit) -> String {
@@ -397,6 +477,9 @@ pub fn table1(models: &[ChannelModels]) -> String {
             "deg",
         ),
     ] {
+        if !models.iter().any(|m| m.samples.quantity == q) {
+            continue;
+        }
         s += &format!(
             "{head} [{u}]:\n{:<6} {:>10}  {:<28} {:<28}\n",
             "cable", "StD", "linear", "inverse"

@@ -172,7 +172,7 @@ pub fn run(a: &Args) -> Result<(), String> {
             kind,
             &opt,
             "the simulated training segments",
-        );
+        )?;
         let set = ChannelSet::from_toml_str(&text, &format!("{kind}.toml"), &robot)
             .map_err(|e| e.to_string())?;
         let est = Estimator::new(robot.clone(), set);
