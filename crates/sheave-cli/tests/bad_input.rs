@@ -191,31 +191,36 @@ fn csv_problems_are_located() {
 }
 
 #[test]
-fn slack_cable_under_inverse_model() {
-    let e = estimate(
-        "models/irma4u-inverse.toml",
-        &dataset(HEAD, &ROW.replacen(",60,", ",0,", 1)),
-    );
-    assert!(e.contains("column `tau_1`") && e.contains("slack"), "{e}");
-    // The same sample is fine under the linear model, which is defined at zero tension.
-    let out = Command::new(env!("CARGO_BIN_EXE_sheave"))
-        .args([
-            "estimate",
-            "--robot",
-            s(&repo("robots/irma4u.toml")),
-            "--errors",
-            s(&repo("models/irma4u-linear.toml")),
-            "--data",
-            s(&dataset(HEAD, &ROW.replacen(",60,", ",0,", 1))),
-            "--json",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+fn slack_cable_under_inverse_model_is_estimated_not_refused() {
+    // A slack (0 N) or negative load-cell reading is data: under the inverse model,
+    // undefined there, the channels reading that tension get weight zero and the
+    // sample is estimated from the others (docs/estimation.md).
+    for tau in ["0", "-0.59"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_sheave"))
+            .args([
+                "estimate",
+                "--robot",
+                s(&repo("robots/irma4u.toml")),
+                "--errors",
+                s(&repo("models/irma4u-inverse.toml")),
+                "--data",
+                s(&dataset(HEAD, &ROW.replacen(",60,", &format!(",{tau},"), 1))),
+            ])
+            .output()
+            .unwrap();
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains("converged: 100.00 %")
+                && text.contains("missing, slack or negative tension")
+                && text.trim_end().ends_with(": 1"),
+            "{text}"
+        );
+    }
 }
 
 #[test]

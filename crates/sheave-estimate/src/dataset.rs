@@ -61,13 +61,21 @@ pub struct Dataset {
 /// At most this many characters of a cell are echoed in an error message.
 const ECHO_CHARS: usize = 40;
 
-/// A cell as echoed in an error message: whole when short, else its first
-/// [`ECHO_CHARS`] characters and its length.
+/// A cell as echoed in an error message, on one line (control characters such as a
+/// quoted newline escaped): whole when short, else its first [`ECHO_CHARS`]
+/// characters and its length.
 fn echo(cell: &str) -> String {
+    let escape = |c: char| -> String {
+        if c.is_control() {
+            c.escape_default().collect()
+        } else {
+            c.to_string()
+        }
+    };
     if cell.chars().count() <= ECHO_CHARS {
-        cell.to_string()
+        cell.chars().map(escape).collect()
     } else {
-        let head: String = cell.chars().take(ECHO_CHARS).collect();
+        let head: String = cell.chars().take(ECHO_CHARS).map(escape).collect();
         format!("{head}... ({} bytes)", cell.len())
     }
 }

@@ -649,8 +649,8 @@ impl<S: Solver> Estimator<S> {
         progress: &(dyn Fn(u64) + Sync),
         keep_residuals: bool,
     ) -> Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError> {
-        data.check_columns(&self.robot, &self.set)?;
         let cols = self.columns(data)?;
+        data.check_columns(&self.robot, &self.set)?;
         let prepared = self.effects.as_ref().map(|m| m.prepare(data)).transpose()?;
         let prepared = prepared.as_ref();
         let uses_tensions = self.effects.as_ref().is_some_and(|m| m.uses_tensions());
