@@ -362,3 +362,35 @@ fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), 
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn irma() -> Robot {
+        Robot::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/irma4u.toml")).unwrap()
+    }
+
+    #[test]
+    fn a_channel_set_clones_by_round_trip() {
+        let robot = irma();
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/irma4u-inverse.toml");
+        let set = ChannelSet::load(path, &robot).unwrap();
+        let copy = set.clone();
+        assert_eq!(copy.specs.len(), set.specs.len());
+        assert_eq!(copy.source, set.source);
+        assert_eq!(
+            copy.to_toml("irma4u", "").unwrap(),
+            set.to_toml("irma4u", "").unwrap()
+        );
+        for (a, b) in set.specs.iter().zip(&copy.specs) {
+            assert_eq!(a.channel.label(), b.channel.label());
+            for tau in [3.0, 60.0, 190.0] {
+                assert_eq!(
+                    a.error.expected_error(Some(tau)).unwrap(),
+                    b.error.expected_error(Some(tau)).unwrap()
+                );
+            }
+        }
+    }
+}

@@ -325,6 +325,37 @@ mod tests {
     }
 
     #[test]
+    fn zero_crossings_inside_a_tension_range_are_found() {
+        let lin = Linear {
+            a: 9.213e-3,
+            b: -3.8e-4,
+            floor: 1e-6,
+        };
+        let t = lin.non_positive_in(5.0, 500.0).unwrap();
+        assert!((t - 9.213e-3 / 3.8e-4).abs() < 1e-9, "{t}");
+        assert_eq!(lin.non_positive_in(5.0, 20.0), None);
+        let inv = Inverse {
+            c: 0.2,
+            d: -0.01,
+            floor: 1e-6,
+        };
+        assert!((inv.non_positive_in(5.0, 500.0).unwrap() - 20.0).abs() < 1e-9);
+        let ok = Inverse {
+            c: 0.2,
+            d: 0.003,
+            floor: 1e-6,
+        };
+        assert_eq!(ok.non_positive_in(5.0, 500.0), None);
+        let poly = Polynomial {
+            coefficients: vec![1.0, -0.01],
+            floor: 1e-6,
+        };
+        let t = poly.non_positive_in(0.0, 256.0).unwrap();
+        assert_eq!(t, 100.0);
+        assert_eq!(Constant { std: 1.0 }.non_positive_in(0.0, 1.0), None);
+    }
+
+    #[test]
     fn polynomial_horner() {
         let m = Polynomial {
             coefficients: vec![1.0, -0.01, 1e-4],

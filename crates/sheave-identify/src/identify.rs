@@ -3,11 +3,15 @@
 
 use crate::fit::{Bins, Fit, bin_peaks, fit_inverse, fit_linear, fit_polynomial, kde_weights};
 use serde::Serialize;
-use sheave_estimate::channel::{AhrsPitch, AhrsRoll, AhrsYaw, CableLength, Channel, SwivelAngle};
+use sheave_estimate::channel::{
+    AhrsPitch, AhrsRoll, AhrsYaw, Builtin, CableLength, Channel, EvalContext, LaserLength,
+    ResidualKind, SwivelAngle,
+};
+use std::sync::Arc;
 use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
 use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
 use sheave_estimate::{Dataset, DatasetError};
-use sheave_model::{Pose, PoseVector, Robot, wrap_angle};
+use sheave_model::{PoseVector, Robot, wrap_angle};
 
 /// What a channel measures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -19,6 +23,10 @@ pub enum Quantity {
     SwivelAngle,
     /// AHRS roll, pitch or yaw (rad), axis 0..3.
     Ahrs(usize),
+    /// Laser cable length (m), the DCLM paper's direct measurement.
+    Laser,
+    /// A channel a program defines (its own unit).
+    User,
 }
 
 impl Quantity {
@@ -30,19 +38,33 @@ impl Quantity {
             Quantity::Ahrs(0) => "ahrs_roll",
             Quantity::Ahrs(1) => "ahrs_pitch",
             Quantity::Ahrs(_) => "ahrs_yaw",
+            Quantity::Laser => "laser_length",
+            Quantity::User => "user",
         }
     }
 
     /// SI unit.
     pub fn unit(self) -> &'static str {
         match self {
-            Quantity::CableLength => "m",
+            Quantity::CableLength | Quantity::Laser => "m",
+            Quantity::User => "(channel unit)",
             _ => "rad",
+        }
+    }
+
+    /// The quantity of a channel, from its built-in kind.
+    pub fn of(channel: &dyn Channel, robot: &Robot) -> (Quantity, Option<usize>) {
+        match channel.builtin(robot) {
+            Some(Builtin::CableLength(c)) => (Quantity::CableLength, Some(c)),
+            Some(Builtin::SwivelAngle(c)) => (Quantity::SwivelAngle, Some(c)),
+            Some(Builtin::Laser(c, _)) => (Quantity::Laser, Some(c)),
+            Some(Builtin::Ahrs(a)) => (Quantity::Ahrs(a), None),
+            None => (Quantity::User, None),
         }
     }
 }
 
-/// Error samples of one channel: `|z - h(zeta_gt)|` and the cable's tension.
+/// Error samples of one channel: `z - h(zeta_gt)` and the cable's tension.
 #[derive(Clone, Debug, Serialize)]
 pub struct ErrorSamples {
     /// Channel label (`l_1`, `sigma_2`, `roll`, ...).
@@ -51,19 +73,72 @@ pub struct ErrorSamples {
     pub cable: Option<usize>,
     /// What is measured.
     pub quantity: Quantity,
+    /// The estimator channel the samples are of (its prediction gave `h`).
+    #[serde(skip)]
+    pub channel: Arc<dyn Channel>,
     /// Signed errors `z - h(zeta_gt)` (wrapped for angles).
     pub signed: Vec<f64>,
-    /// Tensions (N); empty for AHRS channels.
+    /// Tensions (N); empty for channels without a tension (the AHRS).
     pub tau: Vec<f64>,
 }
 
-/// Computes the error samples of every cable-length, swivel-angle and AHRS channel
-/// whose columns are in `rows` of the dataset. Needs `gt_*`; a cable channel needs its
-/// `tau_<i>`. Every empty or unusable cell is an error naming row and column.
+/// The channels `fit-errors` identifies in a dataset: per cable its length `l_<i>`,
+/// swivel angle `sigma_<i>` and laser length `laser_<i>` where those columns exist,
+/// then the AHRS angles. A column whose channel the robot cannot have (a swivel angle
+/// of a point anchor, a laser without `[cable.laser]`) is an error naming it.
+pub fn dataset_channels(robot: &Robot, data: &Dataset) -> Result<Vec<Box<dyn Channel>>, DatasetError> {
+    let mut out: Vec<Box<dyn Channel>> = Vec::new();
+    for c in &robot.cables {
+        let cable = c.index;
+        let candidates: [Box<dyn Channel>; 3] = [
+            Box::new(CableLength { cable }),
+            Box::new(SwivelAngle { cable }),
+            Box::new(LaserLength {
+                cable,
+                offset: None,
+            }),
+        ];
+        out.extend(candidates.into_iter().filter(|ch| data.column(&ch.measurement_column()).is_some()));
+    }
+    let ahrs: [Box<dyn Channel>; 3] = [Box::new(AhrsRoll {}), Box::new(AhrsPitch {}), Box::new(AhrsYaw {})];
+    out.extend(ahrs.into_iter().filter(|ch| data.column(&ch.measurement_column()).is_some()));
+    for ch in &out {
+        if let Err(message) = ch.check(robot) {
+            let col = ch.measurement_column();
+            return Err(DatasetError {
+                file: data.source().to_string(),
+                line: 1,
+                row: None,
+                column: Some(col),
+                message,
+                hint: "drop the column, or give the robot file what the channel needs (docs/robots.md)".into(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Computes the error samples of every cable-length, swivel-angle, laser and AHRS
+/// channel whose columns are in `rows` of the dataset ([`dataset_channels`]). Needs
+/// `gt_*`; a cable channel needs its `tau_<i>`. Every empty or unusable cell is an
+/// error naming row and column.
 pub fn error_samples(
     robot: &Robot,
     data: &Dataset,
     rows: &[usize],
+) -> Result<Vec<ErrorSamples>, DatasetError> {
+    channel_error_samples(robot, data, rows, dataset_channels(robot, data)?)
+}
+
+/// The error samples (the tension-aware paper's Eq. 11) of the given channels in
+/// `rows` of the dataset: `z - h(zeta_gt)`, `h` each channel's own prediction
+/// (`Channel::predict`) at the ground-truth pose, so built-in, laser and a program's
+/// channels are identified alike. A channel with a tension column needs it.
+pub fn channel_error_samples(
+    robot: &Robot,
+    data: &Dataset,
+    rows: &[usize],
+    channels: Vec<Box<dyn Channel>>,
 ) -> Result<Vec<ErrorSamples>, DatasetError> {
     let gt = data.pose_columns("gt_").ok_or_else(|| {
         data.missing_column(
@@ -73,49 +148,30 @@ pub fn error_samples(
     })?;
     let mut out = Vec::new();
     let mut cols = Vec::new();
-    for c in &robot.cables {
-        for (q, name) in [
-            (Quantity::CableLength, format!("l_{}", c.index)),
-            (Quantity::SwivelAngle, format!("sigma_{}", c.index)),
-        ] {
-            if let Some(col) = data.column(&name) {
-                if q == Quantity::SwivelAngle && c.anchor.radius() == 0.0 {
-                    return Err(DatasetError {
-                        file: data.source().to_string(),
-                        line: 1,
-                        row: None,
-                        column: Some(data.columns()[col].clone()),
-                        message: format!("cable {} has a point anchor, which has no swivel angle", c.index),
-                        hint: "drop the column, or give the cable a swivel_pulley anchor in the robot file".into(),
-                    });
-                }
-                let tc = format!("tau_{}", c.index);
-                let tcol = data.column(&tc).ok_or_else(|| {
-                    data.missing_column(&tc, &format!("the error samples of `{name}`"))
-                })?;
-                cols.push((q, Some(c.index), col, Some(tcol)));
-                out.push(ErrorSamples {
-                    label: name,
-                    cable: Some(c.index),
-                    quantity: q,
-                    signed: Vec::new(),
-                    tau: Vec::new(),
-                });
-            }
-        }
+    for ch in channels {
+        let name = ch.label();
+        let mcol = ch.measurement_column();
+        let col = data
+            .column(&mcol)
+            .ok_or_else(|| data.missing_column(&mcol, &format!("the error samples of `{name}`")))?;
+        let tcol = match ch.aux_column() {
+            Some(tc) => Some(data.column(&tc).ok_or_else(|| {
+                data.missing_column(&tc, &format!("the error samples of `{name}`"))
+            })?),
+            None => None,
+        };
+        let (quantity, cable) = Quantity::of(ch.as_ref(), robot);
+        cols.push((col, tcol, ch.residual_kind()));
+        out.push(ErrorSamples {
+            label: name,
+            cable,
+            quantity,
+            channel: Arc::from(ch),
+            signed: Vec::new(),
+            tau: Vec::new(),
+        });
     }
-    for (axis, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
-        if let Some(col) = data.column(name) {
-            cols.push((Quantity::Ahrs(axis), None, col, None));
-            out.push(ErrorSamples {
-                label: name.to_string(),
-                cable: None,
-                quantity: Quantity::Ahrs(axis),
-                signed: Vec::new(),
-                tau: Vec::new(),
-            });
-        }
-    }
+    let mut cache = vec![None; robot.cable_count()];
     for &row in rows {
         let gv = PoseVector::from_fn(|k, _| data.value(row, gt[k]));
         if let Some(k) = (0..6).find(|&k| gv[k].is_nan()) {
@@ -126,16 +182,8 @@ pub fn error_samples(
                 "fill it, or leave this row out of the identification data",
             ));
         }
-        let pose = Pose::from_vector(&gv);
-        let states = robot.inverse_kinematics(&pose).map_err(|e| {
-            data.error_at(
-                row,
-                Some(gt[0]),
-                format!("at the ground-truth pose: {e}"),
-                "check the ground truth and the robot geometry",
-            )
-        })?;
-        for ((q, cable, col, tcol), s) in cols.iter().zip(out.iter_mut()) {
+        let mut ctx = EvalContext::new(robot, &gv, &mut cache);
+        for ((col, tcol, kind), s) in cols.iter().zip(out.iter_mut()) {
             let z = data.value(row, *col);
             if z.is_nan() {
                 return Err(data.error_at(
@@ -145,13 +193,17 @@ pub fn error_samples(
                     "fill it, or leave this row out",
                 ));
             }
-            let e = match (q, cable) {
-                (Quantity::CableLength, Some(c)) => z - states[c - 1].length,
-                (Quantity::SwivelAngle, Some(c)) => {
-                    wrap_angle(z - states[c - 1].swivel_angle.unwrap_or(0.0))
-                }
-                (Quantity::Ahrs(a), _) => wrap_angle(z - gv[3 + a]),
-                _ => unreachable!("cable channels carry their cable"),
+            let (h, _) = s.channel.predict(&mut ctx).map_err(|e| {
+                data.error_at(
+                    row,
+                    Some(gt[0]),
+                    format!("at the ground-truth pose: {e}"),
+                    "check the ground truth and the robot geometry",
+                )
+            })?;
+            let e = match kind {
+                ResidualKind::Angle => wrap_angle(z - h),
+                ResidualKind::Linear => z - h,
             };
             if !(e.abs() <= PLAUSIBLE_ERROR[1]) {
                 return Err(data.error_at(
@@ -160,7 +212,7 @@ pub fn error_samples(
                     format!(
                         "the error of `{}` at the ground-truth pose is {e:e} {}, beyond any plausible measurement error ({:e})",
                         s.label,
-                        q.unit(),
+                        s.quantity.unit(),
                         PLAUSIBLE_ERROR[1]
                     ),
                     "check the gt_* cells of this row: the pose must lie in the robot's workspace",
@@ -357,18 +409,6 @@ fn value<T: Serialize + ?Sized>(v: &T) -> Result<String, toml::ser::Error> {
     Ok(out)
 }
 
-/// The channel a set of error samples belongs to, as an estimator channel.
-pub fn channel_of(samples: &ErrorSamples) -> Box<dyn Channel> {
-    let cable = samples.cable.unwrap_or(0);
-    match samples.quantity {
-        Quantity::CableLength => Box::new(CableLength { cable }),
-        Quantity::SwivelAngle => Box::new(SwivelAngle { cable }),
-        Quantity::Ahrs(0) => Box::new(AhrsRoll {}),
-        Quantity::Ahrs(1) => Box::new(AhrsPitch {}),
-        Quantity::Ahrs(_) => Box::new(AhrsYaw {}),
-    }
-}
-
 /// The error-model file (TOML, SI) of one kind: tension models for cable channels,
 /// constants for the AHRS (and for any channel whose fit failed, with a comment).
 /// Keys and values are serialised (never formatted by hand), so any robot name or
@@ -444,7 +484,7 @@ pub fn model_file(
             "\n# {}: {}\n[[channel]]\nmeasure = {}\nerror = {}\n",
             m.samples.label,
             comment(&note),
-            value(channel_of(&m.samples).as_ref()).map_err(ser)?,
+            value(m.samples.channel.as_ref()).map_err(ser)?,
             value(error.as_ref()).map_err(ser)?
         );
     }

@@ -22,6 +22,6 @@ pub mod identify;
 pub mod svg;
 
 pub use identify::{
-    ChannelModels, ErrorSamples, KINDS, Options, Quantity, check_finite, error_samples, identify,
-    model_file, table1,
+    ChannelModels, ErrorSamples, KINDS, Options, Quantity, channel_error_samples, check_finite,
+    dataset_channels, error_samples, identify, model_file, table1,
 };

@@ -107,6 +107,7 @@ fn fits_recover_the_true_envelopes() {
                 assert!(m.std > 0.0);
             }
             Quantity::Ahrs(_) => assert!(m.std < 1e-12, "constant AHRS offsets have zero spread"),
+            Quantity::Laser | Quantity::User => panic!("no laser or user column in this dataset"),
         }
     }
 }
@@ -116,4 +117,55 @@ fn missing_ground_truth_is_an_error() {
     let data = Dataset::from_csv_str("t,l_1,tau_1\n0,1.8,50\n", "nogt.csv").unwrap();
     let e = error_samples(&robot(), &data, &[0]).unwrap_err();
     assert!(e.to_string().contains("gt_x"), "{e}");
+}
+
+#[test]
+fn laser_channels_are_identified_through_the_estimator_channel() {
+    // IPAnema 3's lasers: readings = straight segment - offset + a known error; the
+    // samples must return exactly that error, with the tension alongside.
+    let robot = Robot::load(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../robots/ipanema3.toml"
+    ))
+    .unwrap();
+    let n = robot.cable_count();
+    let mut head = String::from("t");
+    for i in 1..=n {
+        head += &format!(",laser_{i},tau_{i}");
+    }
+    head += ",gt_x,gt_y,gt_z,gt_roll,gt_pitch,gt_yaw\n";
+    let mut text = head;
+    let mut want = vec![Vec::new(); n];
+    for k in 0..40 {
+        let s = k as f64;
+        let x = sheave_model::PoseVector::from_column_slice(&[
+            0.2 * (0.1 * s).sin(),
+            0.1 * (0.13 * s).cos(),
+            0.05 * (0.07 * s).sin(),
+            0.01 * (0.2 * s).sin(),
+            0.0,
+            0.02 * (0.05 * s).cos(),
+        ]);
+        text += &format!("{}", 0.01 * s);
+        for (i, c) in robot.cables.iter().enumerate() {
+            let (straight, _) = c.straight_and_jacobian(&x).unwrap();
+            let offset = c.sensors.laser.as_ref().unwrap().offset;
+            let e = 1e-4 * ((1.3 * s + i as f64).sin());
+            want[i].push(e);
+            text += &format!(",{},{}", straight - offset + e, 50.0 + s);
+        }
+        text += &format!(",{},{},{},{},{},{}\n", x[0], x[1], x[2], x[3], x[4], x[5]);
+    }
+    let data = Dataset::from_csv_str(&text, "lasers.csv").unwrap();
+    let rows: Vec<usize> = (0..data.len()).collect();
+    let samples = error_samples(&robot, &data, &rows).unwrap();
+    assert_eq!(samples.len(), n);
+    for (i, s) in samples.iter().enumerate() {
+        assert_eq!(s.quantity, Quantity::Laser);
+        assert_eq!(s.label, format!("laser_{}", i + 1));
+        assert_eq!(s.tau.len(), 40);
+        for (got, e) in s.signed.iter().zip(&want[i]) {
+            assert!((got - e).abs() < 1e-9, "{}: {got} vs {e}", s.label);
+        }
+    }
 }
