@@ -109,10 +109,7 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         .estimate_with_residuals(&data, &|k| pb.inc(k))
         .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
-    if let Some((row, e)) = results
-        .iter()
-        .enumerate()
-        .find(|(_, e)| !e.good())
+    if let Some((row, e)) = results.iter().enumerate().find(|(_, e)| !e.good())
         && results.iter().all(|e| !e.good())
     {
         let why = match e.report.geometry_error {
@@ -132,7 +129,9 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
             .iter()
             .map(|s| s.channel.label())
             .collect();
-        let diag = a.diagnostics.then_some((labels.as_slice(), whitened.as_slice()));
+        let diag = a
+            .diagnostics
+            .then_some((labels.as_slice(), whitened.as_slice()));
         write_poses(path, &data, &results, diag).map_err(|e| {
             format!(
                 "{path}: cannot write the estimates: {e}; check the folder exists and is writable"

@@ -204,7 +204,10 @@ fn slack_cable_under_inverse_model_is_estimated_not_refused() {
                 "--errors",
                 s(&repo("models/irma4u-inverse.toml")),
                 "--data",
-                s(&dataset(HEAD, &ROW.replacen(",60,", &format!(",{tau},"), 1))),
+                s(&dataset(
+                    HEAD,
+                    &ROW.replacen(",60,", &format!(",{tau},"), 1),
+                )),
             ])
             .output()
             .unwrap();

@@ -140,8 +140,16 @@ fn diagnostics_columns_are_opt_in_and_count_poorly_determined_samples() {
     let mut lines = csv.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     for c in [
-        "sigma_x", "sigma_yaw", "rank", "weakness", "weakest", "poorly_determined", "chi2",
-        "r_l_1", "r_sigma_4", "r_yaw",
+        "sigma_x",
+        "sigma_yaw",
+        "rank",
+        "weakness",
+        "weakest",
+        "poorly_determined",
+        "chi2",
+        "r_l_1",
+        "r_sigma_4",
+        "r_yaw",
     ] {
         assert!(head.contains(&c), "column {c} in {head:?}");
     }
@@ -184,7 +192,9 @@ fn negative_and_missing_tensions_are_estimated_and_counted() {
     // Every 97th sample: tau_3 = -0.59 N, every 101st: tau_1 empty (the lab's log).
     let neg: Vec<usize> = (1..=3442).step_by(97).collect();
     let miss: Vec<usize> = (50..=3442).step_by(101).collect();
-    let data = edited("negative-tension.csv", &neg, |h, c| set(h, c, "tau_3", "-0.59"));
+    let data = edited("negative-tension.csv", &neg, |h, c| {
+        set(h, c, "tau_3", "-0.59")
+    });
     let text = std::fs::read_to_string(&data).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
     let h: Vec<String> = lines[0].split(',').map(str::to_string).collect();
@@ -210,7 +220,9 @@ fn negative_and_missing_tensions_are_estimated_and_counted() {
     );
     assert_eq!(v["converged"], 1.0, "{v}");
     // Still refused: a file that is malformed.
-    let bad = edited("malformed-tension.csv", &[7], |h, c| set(h, c, "tau_3", "-0.5.9"));
+    let bad = edited("malformed-tension.csv", &[7], |h, c| {
+        set(h, c, "tau_3", "-0.5.9")
+    });
     let e = refused(&[
         "estimate",
         "--robot",
@@ -229,7 +241,13 @@ fn load_error(name: &str, model: &str) -> String {
     let p = write(name, model);
     let robot = repo("robots/irma4u.toml");
     refused(&[
-        "estimate", "--robot", &robot, "--errors", &p, "--data", scan(),
+        "estimate",
+        "--robot",
+        &robot,
+        "--errors",
+        &p,
+        "--data",
+        scan(),
     ])
 }
 
@@ -238,10 +256,14 @@ const L1: &str = "[[channel]]\nmeasure = { type = \"cable_length\", cable = 1 }\
 fn full_set_with(first_error: &str) -> String {
     let mut s = format!("{L1}error = {first_error}\n");
     for c in 2..=4 {
-        s += &format!("[[channel]]\nmeasure = {{ type = \"cable_length\", cable = {c} }}\nerror = {{ type = \"constant\", std = 1e-3 }}\n");
+        s += &format!(
+            "[[channel]]\nmeasure = {{ type = \"cable_length\", cable = {c} }}\nerror = {{ type = \"constant\", std = 1e-3 }}\n"
+        );
     }
     for c in 1..=4 {
-        s += &format!("[[channel]]\nmeasure = {{ type = \"swivel_angle\", cable = {c} }}\nerror = {{ type = \"constant\", std = 5e-3 }}\n");
+        s += &format!(
+            "[[channel]]\nmeasure = {{ type = \"swivel_angle\", cable = {c} }}\nerror = {{ type = \"constant\", std = 5e-3 }}\n"
+        );
     }
     s
 }
@@ -409,11 +431,17 @@ fn csv_messages_are_short_named_and_located() {
         &format!("{HEAD}\n{}\n", ROW.replacen("1.8002", &big, 1)),
     );
     assert!(e.len() < 400, "{} bytes", e.len());
-    assert!(e.contains("(10000005 bytes)") && e.contains("column `l_2`"), "{e}");
+    assert!(
+        e.contains("(10000005 bytes)") && e.contains("column `l_2`"),
+        "{e}"
+    );
     // An unterminated quote says so, with its row.
     let e = csv_error(
         "quote.csv",
-        &format!("{HEAD}\n{ROW}\n{}\n{ROW}\n", ROW.replacen("1.8002", "\"1.8002", 1)),
+        &format!(
+            "{HEAD}\n{ROW}\n{}\n{ROW}\n",
+            ROW.replacen("1.8002", "\"1.8002", 1)
+        ),
     );
     assert!(
         e.contains("unterminated quote") && e.contains(":3 (row 2)"),
@@ -529,7 +557,9 @@ fn fit_errors_omits_the_swivel_table_of_a_robot_without_swivels() {
         );
         let l = robot.cable_lengths(&pose).unwrap();
         csv += &format!("{}", s * 0.01);
-        let taus: Vec<f64> = (0..6).map(|i| 20.0 + 100.0 * ((s * 0.37 + i as f64) % 1.0)).collect();
+        let taus: Vec<f64> = (0..6)
+            .map(|i| 20.0 + 100.0 * ((s * 0.37 + i as f64) % 1.0))
+            .collect();
         for (i, li) in l.iter().enumerate() {
             // Deterministic "noise" that shrinks with tension.
             let e = (0.2 / taus[i]) * ((s * 1.7 + i as f64).sin());
@@ -540,7 +570,12 @@ fn fit_errors_omits_the_swivel_table_of_a_robot_without_swivels() {
         }
         csv += &format!(
             ",{},{},{},{},{},{}\n",
-            pose.position.x, pose.position.y, pose.position.z, 0.0, 0.0, 0.02 * (s * 0.007).sin()
+            pose.position.x,
+            pose.position.y,
+            pose.position.z,
+            0.0,
+            0.0,
+            0.02 * (s * 0.007).sin()
         );
     }
     let data = write("robocrane.csv", &csv);
@@ -571,7 +606,10 @@ fn summaries_print_centimetres_and_degrees() {
         "--data",
         scan(),
     ]);
-    let pos = text.lines().find(|l| l.starts_with("position error")).unwrap();
+    let pos = text
+        .lines()
+        .find(|l| l.starts_with("position error"))
+        .unwrap();
     let ori = text
         .lines()
         .find(|l| l.starts_with("orientation error"))

@@ -46,7 +46,10 @@ impl ChannelSpec {
     /// `Deserialize` do not round-trip.
     pub fn try_clone(&self) -> Result<ChannelSpec, String> {
         let fail = |what: &str, e: &dyn std::fmt::Display| {
-            format!("cannot copy the {what} of channel `{}`: {e}", self.channel.label())
+            format!(
+                "cannot copy the {what} of channel `{}`: {e}",
+                self.channel.label()
+            )
         };
         let c = toml::Value::try_from(self.channel.as_ref()).map_err(|e| fail("channel", &e))?;
         let e = toml::Value::try_from(self.error.as_ref()).map_err(|e| fail("error model", &e))?;
@@ -183,7 +186,11 @@ impl ChannelSet {
         }
         let unit = |v: nalgebra::Vector6<f64>| {
             let n = v.norm();
-            if n > 0.0 && n.is_finite() { v / n } else { v * 0.0 }
+            if n > 0.0 && n.is_finite() {
+                v / n
+            } else {
+                v * 0.0
+            }
         };
         let mut j = nalgebra::DMatrix::<f64>::zeros(rows.len(), 6);
         for (r, v) in rows.into_iter().enumerate() {
@@ -300,14 +307,8 @@ impl ChannelSet {
                 "add [[channel]] entries (docs/error-models.md)",
             ));
         }
-        set.check_observable(robot).map_err(|m| {
-            at(
-                0..0,
-                "channel".into(),
-                m,
-                "list more [[channel]] entries",
-            )
-        })?;
+        set.check_observable(robot)
+            .map_err(|m| at(0..0, "channel".into(), m, "list more [[channel]] entries"))?;
         Ok(set)
     }
 }
@@ -333,11 +334,12 @@ fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), 
         }
         return Ok(());
     }
-    let Some(cable) = s
-        .channel
-        .aux_column()
-        .and_then(|a| robot.cables.iter().find(|c| format!("tau_{}", c.index) == a))
-    else {
+    let Some(cable) = s.channel.aux_column().and_then(|a| {
+        robot
+            .cables
+            .iter()
+            .find(|c| format!("tau_{}", c.index) == a)
+    }) else {
         return Ok(());
     };
     let (lo, hi) = (cable.tension_min.max(0.0), cable.tension_max);
@@ -347,7 +349,10 @@ fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), 
     // Where the tension is positive: the taut end, the middle, the slack end.
     let lo_pos = if lo > 0.0 { lo } else { 1e-3 * hi };
     for tau in [hi, 0.5 * (lo_pos + hi), lo_pos] {
-        let e = s.error.expected_error(Some(tau)).map_err(|e| e.to_string())?;
+        let e = s
+            .error
+            .expected_error(Some(tau))
+            .map_err(|e| e.to_string())?;
         // Towards a slack cable e may grow without bound (the weight vanishes): only
         // the taut end bounds it from above.
         if e < min_e || (tau == hi && e > max_e) || e.is_nan() {
@@ -368,13 +373,20 @@ mod tests {
     use super::*;
 
     fn irma() -> Robot {
-        Robot::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/irma4u.toml")).unwrap()
+        Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/irma4u.toml"
+        ))
+        .unwrap()
     }
 
     #[test]
     fn a_channel_set_clones_by_round_trip() {
         let robot = irma();
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../models/irma4u-inverse.toml");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../models/irma4u-inverse.toml"
+        );
         let set = ChannelSet::load(path, &robot).unwrap();
         let copy = set.clone();
         assert_eq!(copy.specs.len(), set.specs.len());

@@ -173,7 +173,8 @@ impl Dataset {
                     err(
                         line,
                         None,
-                        "a quoted cell starting on this row is never closed (unterminated quote)".into(),
+                        "a quoted cell starting on this row is never closed (unterminated quote)"
+                            .into(),
                         "close the quote with `\"`, or remove it",
                     )
                 } else {

@@ -261,13 +261,15 @@ impl ErrorModel for Polynomial {
     }
     fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
         // Sampled at 257 points (assumed fine enough for the low degrees fitted).
-        (0..=256).map(|k| lo + (hi - lo) * k as f64 / 256.0).find(|&tau| {
-            self.coefficients
-                .iter()
-                .rev()
-                .fold(0.0, |acc, c| acc * tau + c)
-                <= 0.0
-        })
+        (0..=256)
+            .map(|k| lo + (hi - lo) * k as f64 / 256.0)
+            .find(|&tau| {
+                self.coefficients
+                    .iter()
+                    .rev()
+                    .fold(0.0, |acc, c| acc * tau + c)
+                    <= 0.0
+            })
     }
     fn validate(&self) -> Result<(), String> {
         if self.coefficients.is_empty() {

@@ -578,7 +578,7 @@ impl<S: Solver> Estimator<S> {
             // estimated from the others (docs/estimation.md, "Slack and missing
             // tensions").
             let (w, t) = match c.aux.map(value) {
-                Some(tau) if !(tau > 0.0) => {
+                Some(tau) if tau.is_nan() || tau <= 0.0 => {
                     slack += 1;
                     (0.0, f64::INFINITY)
                 }
@@ -752,12 +752,15 @@ fn diagnostics_of(h: &nalgebra::Matrix6<f64>, chi2: f64, limits: [f64; 2]) -> Di
     let scale = |k: usize| if k < 3 { limits[0] } else { limits[1] };
     let hs = nalgebra::Matrix6::from_fn(|a, b| h[(a, b)] * scale(a) * scale(b));
     let eig = hs.symmetric_eigen();
-    let (imin, lmin) = eig
-        .eigenvalues
-        .iter()
-        .copied()
-        .enumerate()
-        .fold((0, f64::INFINITY), |m, (k, v)| if v < m.1 { (k, v) } else { m });
+    let (imin, lmin) =
+        eig.eigenvalues
+            .iter()
+            .copied()
+            .enumerate()
+            .fold(
+                (0, f64::INFINITY),
+                |m, (k, v)| if v < m.1 { (k, v) } else { m },
+            );
     let v = eig.eigenvectors.column(imin);
     let weakest = (0..6).fold(0, |m, k| if v[k].abs() > v[m].abs() { k } else { m });
     let weakness = if rank == 6 && lmin > 0.0 && lmin.is_finite() {
@@ -770,7 +773,7 @@ fn diagnostics_of(h: &nalgebra::Matrix6<f64>, chi2: f64, limits: [f64; 2]) -> Di
         rank,
         weakness,
         weakest,
-        poorly_determined: !(weakness <= 1.0),
+        poorly_determined: weakness.is_nan() || weakness > 1.0,
         chi2,
     }
 }

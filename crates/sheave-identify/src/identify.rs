@@ -7,11 +7,11 @@ use sheave_estimate::channel::{
     AhrsPitch, AhrsRoll, AhrsYaw, Builtin, CableLength, Channel, EvalContext, LaserLength,
     ResidualKind, SwivelAngle,
 };
-use std::sync::Arc;
 use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
 use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
 use sheave_estimate::{Dataset, DatasetError};
 use sheave_model::{PoseVector, Robot, wrap_angle};
+use std::sync::Arc;
 
 /// What a channel measures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -86,7 +86,10 @@ pub struct ErrorSamples {
 /// swivel angle `sigma_<i>` and laser length `laser_<i>` where those columns exist,
 /// then the AHRS angles. A column whose channel the robot cannot have (a swivel angle
 /// of a point anchor, a laser without `[cable.laser]`) is an error naming it.
-pub fn dataset_channels(robot: &Robot, data: &Dataset) -> Result<Vec<Box<dyn Channel>>, DatasetError> {
+pub fn dataset_channels(
+    robot: &Robot,
+    data: &Dataset,
+) -> Result<Vec<Box<dyn Channel>>, DatasetError> {
     let mut out: Vec<Box<dyn Channel>> = Vec::new();
     for c in &robot.cables {
         let cable = c.index;
@@ -98,10 +101,21 @@ pub fn dataset_channels(robot: &Robot, data: &Dataset) -> Result<Vec<Box<dyn Cha
                 offset: None,
             }),
         ];
-        out.extend(candidates.into_iter().filter(|ch| data.column(&ch.measurement_column()).is_some()));
+        out.extend(
+            candidates
+                .into_iter()
+                .filter(|ch| data.column(&ch.measurement_column()).is_some()),
+        );
     }
-    let ahrs: [Box<dyn Channel>; 3] = [Box::new(AhrsRoll {}), Box::new(AhrsPitch {}), Box::new(AhrsYaw {})];
-    out.extend(ahrs.into_iter().filter(|ch| data.column(&ch.measurement_column()).is_some()));
+    let ahrs: [Box<dyn Channel>; 3] = [
+        Box::new(AhrsRoll {}),
+        Box::new(AhrsPitch {}),
+        Box::new(AhrsYaw {}),
+    ];
+    out.extend(
+        ahrs.into_iter()
+            .filter(|ch| data.column(&ch.measurement_column()).is_some()),
+    );
     for ch in &out {
         if let Err(message) = ch.check(robot) {
             let col = ch.measurement_column();
@@ -205,7 +219,7 @@ pub fn channel_error_samples(
                 ResidualKind::Angle => wrap_angle(z - h),
                 ResidualKind::Linear => z - h,
             };
-            if !(e.abs() <= PLAUSIBLE_ERROR[1]) {
+            if e.is_nan() || e.abs() > PLAUSIBLE_ERROR[1] {
                 return Err(data.error_at(
                     row,
                     Some(*col),
