@@ -131,7 +131,11 @@ impl ChannelSet {
         toml::to_string(&f).map_err(|e| format!("cannot serialise the error models: {e}"))
     }
 
-    /// Checks `specs` against `robot`.
+    /// Checks `specs` against `robot`: each channel and error model, and the error
+    /// model over the cable's tension range (docs/error-models.md, "Plausible
+    /// errors"). It does not require the channels to determine the pose (a program may
+    /// fuse a partial set on purpose): call [`ChannelSet::check_observable`] for that,
+    /// as [`ChannelSet::load`] does.
     pub fn new(specs: Vec<ChannelSpec>, robot: &Robot) -> Result<ChannelSet, String> {
         let set = ChannelSet {
             specs,
@@ -223,7 +227,8 @@ impl ChannelSet {
         ))
     }
 
-    /// Reads an error-model file and checks it against `robot`.
+    /// Reads an error-model file and checks it against `robot`, including that its
+    /// channels determine the pose ([`ChannelSet::check_observable`]).
     pub fn load(path: impl AsRef<Path>, robot: &Robot) -> Result<ChannelSet, DescriptionError> {
         let (text, file) = read_file(
             path.as_ref(),

@@ -25,11 +25,14 @@ pub mod estimator;
 pub mod solver;
 
 pub use channel::{Channel, EvalContext, EvalError, ResidualKind};
-pub use channel_set::{ChannelSet, ChannelSpec};
+pub use channel_set::{ChannelSet, ChannelSpec, PLAUSIBLE_ERROR};
 pub use dataset::{Dataset, DatasetError};
 pub use effect_model::EffectModel;
 pub use error_model::{ErrorModel, ErrorModelError};
-pub use estimator::{Estimator, InitialGuess, SampleEstimate, Summary, Workspace};
+pub use estimator::{
+    Diagnostics, Estimator, Implausible, InitialGuess, SIGMA_LIMITS, SampleEstimate, Summary,
+    Workspace,
+};
 pub use solver::{
     AnySolver, GaussNewton, LevenbergMarquardt, SolveReport, Solver, Status, Termination,
 };
