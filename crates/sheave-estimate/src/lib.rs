@@ -12,7 +12,8 @@
 //! | `e_i` | [`error_model`] |
 //! | which channels, with which `e_i` | [`channel_set`] (`models/*.toml`) |
 //! | the minimisation | [`solver`] |
-//! | samples, warm starts, figures | [`estimator`], [`dataset`] |
+//! | samples, warm starts | [`estimator`], [`dataset`] |
+//! | plausibility, covariance diagnostics, run figures | [`quality`] |
 
 #![deny(missing_docs)]
 
@@ -22,6 +23,7 @@ pub mod dataset;
 pub mod effect_model;
 pub mod error_model;
 pub mod estimator;
+pub mod quality;
 pub mod solver;
 
 pub use channel::{Channel, EvalContext, EvalError, ResidualKind};
