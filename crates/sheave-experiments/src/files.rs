@@ -51,7 +51,7 @@ pub fn write_models(
     std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
     for kind in KINDS {
         let p = dir.join(format!("{kind}.toml"));
-        std::fs::write(&p, model_file(robot, models, kind, opt, source)).map_err(|e| io(&p, e))?;
+        std::fs::write(&p, model_file(robot, models, kind, opt, source)?).map_err(|e| io(&p, e))?;
     }
     if plots {
         let pd = dir.join("plots");

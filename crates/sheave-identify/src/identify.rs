@@ -3,8 +3,15 @@
 
 use crate::fit::{Bins, Fit, bin_peaks, fit_inverse, fit_linear, fit_polynomial, kde_weights};
 use serde::Serialize;
+use sheave_estimate::channel::{
+    AhrsPitch, AhrsRoll, AhrsYaw, Builtin, CableLength, Channel, EvalContext, LaserLength,
+    ResidualKind, SwivelAngle,
+};
+use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
+use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
 use sheave_estimate::{Dataset, DatasetError};
-use sheave_model::{Pose, PoseVector, Robot, wrap_angle};
+use sheave_model::{PoseVector, Robot, wrap_angle};
+use std::sync::Arc;
 
 /// What a channel measures.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
@@ -16,6 +23,10 @@ pub enum Quantity {
     SwivelAngle,
     /// AHRS roll, pitch or yaw (rad), axis 0..3.
     Ahrs(usize),
+    /// Laser cable length (m), the DCLM paper's direct measurement.
+    Laser,
+    /// A channel a program defines (its own unit).
+    User,
 }
 
 impl Quantity {
@@ -27,19 +38,33 @@ impl Quantity {
             Quantity::Ahrs(0) => "ahrs_roll",
             Quantity::Ahrs(1) => "ahrs_pitch",
             Quantity::Ahrs(_) => "ahrs_yaw",
+            Quantity::Laser => "laser_length",
+            Quantity::User => "user",
         }
     }
 
     /// SI unit.
     pub fn unit(self) -> &'static str {
         match self {
-            Quantity::CableLength => "m",
+            Quantity::CableLength | Quantity::Laser => "m",
+            Quantity::User => "(channel unit)",
             _ => "rad",
+        }
+    }
+
+    /// The quantity of a channel, from its built-in kind.
+    pub fn of(channel: &dyn Channel, robot: &Robot) -> (Quantity, Option<usize>) {
+        match channel.builtin(robot) {
+            Some(Builtin::CableLength(c)) => (Quantity::CableLength, Some(c)),
+            Some(Builtin::SwivelAngle(c)) => (Quantity::SwivelAngle, Some(c)),
+            Some(Builtin::Laser(c, _)) => (Quantity::Laser, Some(c)),
+            Some(Builtin::Ahrs(a)) => (Quantity::Ahrs(a), None),
+            None => (Quantity::User, None),
         }
     }
 }
 
-/// Error samples of one channel: `|z - h(zeta_gt)|` and the cable's tension.
+/// Error samples of one channel: `z - h(zeta_gt)` and the cable's tension.
 #[derive(Clone, Debug, Serialize)]
 pub struct ErrorSamples {
     /// Channel label (`l_1`, `sigma_2`, `roll`, ...).
@@ -48,19 +73,86 @@ pub struct ErrorSamples {
     pub cable: Option<usize>,
     /// What is measured.
     pub quantity: Quantity,
+    /// The estimator channel the samples are of (its prediction gave `h`).
+    #[serde(skip)]
+    pub channel: Arc<dyn Channel>,
     /// Signed errors `z - h(zeta_gt)` (wrapped for angles).
     pub signed: Vec<f64>,
-    /// Tensions (N); empty for AHRS channels.
+    /// Tensions (N); empty for channels without a tension (the AHRS).
     pub tau: Vec<f64>,
 }
 
-/// Computes the error samples of every cable-length, swivel-angle and AHRS channel
-/// whose columns are in `rows` of the dataset. Needs `gt_*`; a cable channel needs its
-/// `tau_<i>`. Every empty or unusable cell is an error naming row and column.
+/// The channels `fit-errors` identifies in a dataset: per cable its length `l_<i>`,
+/// swivel angle `sigma_<i>` and laser length `laser_<i>` where those columns exist,
+/// then the AHRS angles. A column whose channel the robot cannot have (a swivel angle
+/// of a point anchor, a laser without `[cable.laser]`) is an error naming it.
+pub fn dataset_channels(
+    robot: &Robot,
+    data: &Dataset,
+) -> Result<Vec<Box<dyn Channel>>, DatasetError> {
+    let mut out: Vec<Box<dyn Channel>> = Vec::new();
+    for c in &robot.cables {
+        let cable = c.index;
+        let candidates: [Box<dyn Channel>; 3] = [
+            Box::new(CableLength { cable }),
+            Box::new(SwivelAngle { cable }),
+            Box::new(LaserLength {
+                cable,
+                offset: None,
+            }),
+        ];
+        out.extend(
+            candidates
+                .into_iter()
+                .filter(|ch| data.column(&ch.measurement_column()).is_some()),
+        );
+    }
+    let ahrs: [Box<dyn Channel>; 3] = [
+        Box::new(AhrsRoll {}),
+        Box::new(AhrsPitch {}),
+        Box::new(AhrsYaw {}),
+    ];
+    out.extend(
+        ahrs.into_iter()
+            .filter(|ch| data.column(&ch.measurement_column()).is_some()),
+    );
+    for ch in &out {
+        if let Err(message) = ch.check(robot) {
+            let col = ch.measurement_column();
+            return Err(DatasetError {
+                file: data.source().to_string(),
+                line: 1,
+                row: None,
+                column: Some(col),
+                message,
+                hint: "drop the column, or give the robot file what the channel needs (docs/robots.md)".into(),
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// Computes the error samples of every cable-length, swivel-angle, laser and AHRS
+/// channel whose columns are in `rows` of the dataset ([`dataset_channels`]). Needs
+/// `gt_*`; a cable channel needs its `tau_<i>`. Every empty or unusable cell is an
+/// error naming row and column.
 pub fn error_samples(
     robot: &Robot,
     data: &Dataset,
     rows: &[usize],
+) -> Result<Vec<ErrorSamples>, DatasetError> {
+    channel_error_samples(robot, data, rows, dataset_channels(robot, data)?)
+}
+
+/// The error samples (the tension-aware paper's Eq. 11) of the given channels in
+/// `rows` of the dataset: `z - h(zeta_gt)`, `h` each channel's own prediction
+/// (`Channel::predict`) at the ground-truth pose, so built-in, laser and a program's
+/// channels are identified alike. A channel with a tension column needs it.
+pub fn channel_error_samples(
+    robot: &Robot,
+    data: &Dataset,
+    rows: &[usize],
+    channels: Vec<Box<dyn Channel>>,
 ) -> Result<Vec<ErrorSamples>, DatasetError> {
     let gt = data.pose_columns("gt_").ok_or_else(|| {
         data.missing_column(
@@ -70,48 +162,30 @@ pub fn error_samples(
     })?;
     let mut out = Vec::new();
     let mut cols = Vec::new();
-    for c in &robot.cables {
-        for (q, name) in [
-            (Quantity::CableLength, format!("l_{}", c.index)),
-            (Quantity::SwivelAngle, format!("sigma_{}", c.index)),
-        ] {
-            if let Some(col) = data.column(&name) {
-                if q == Quantity::SwivelAngle && c.anchor.radius() == 0.0 {
-                    return Err(DatasetError {
-                        file: data.source().to_string(),
-                        line: 1,
-                        column: Some(data.columns()[col].clone()),
-                        message: format!("cable {} has a point anchor, which has no swivel angle", c.index),
-                        hint: "drop the column, or give the cable a swivel_pulley anchor in the robot file".into(),
-                    });
-                }
-                let tc = format!("tau_{}", c.index);
-                let tcol = data.column(&tc).ok_or_else(|| {
-                    data.missing_column(&tc, &format!("the error samples of `{name}`"))
-                })?;
-                cols.push((q, Some(c.index), col, Some(tcol)));
-                out.push(ErrorSamples {
-                    label: name,
-                    cable: Some(c.index),
-                    quantity: q,
-                    signed: Vec::new(),
-                    tau: Vec::new(),
-                });
-            }
-        }
+    for ch in channels {
+        let name = ch.label();
+        let mcol = ch.measurement_column();
+        let col = data
+            .column(&mcol)
+            .ok_or_else(|| data.missing_column(&mcol, &format!("the error samples of `{name}`")))?;
+        let tcol = match ch.aux_column() {
+            Some(tc) => Some(data.column(&tc).ok_or_else(|| {
+                data.missing_column(&tc, &format!("the error samples of `{name}`"))
+            })?),
+            None => None,
+        };
+        let (quantity, cable) = Quantity::of(ch.as_ref(), robot);
+        cols.push((col, tcol, ch.residual_kind()));
+        out.push(ErrorSamples {
+            label: name,
+            cable,
+            quantity,
+            channel: Arc::from(ch),
+            signed: Vec::new(),
+            tau: Vec::new(),
+        });
     }
-    for (axis, name) in ["roll", "pitch", "yaw"].iter().enumerate() {
-        if let Some(col) = data.column(name) {
-            cols.push((Quantity::Ahrs(axis), None, col, None));
-            out.push(ErrorSamples {
-                label: name.to_string(),
-                cable: None,
-                quantity: Quantity::Ahrs(axis),
-                signed: Vec::new(),
-                tau: Vec::new(),
-            });
-        }
-    }
+    let mut cache = vec![None; robot.cable_count()];
     for &row in rows {
         let gv = PoseVector::from_fn(|k, _| data.value(row, gt[k]));
         if let Some(k) = (0..6).find(|&k| gv[k].is_nan()) {
@@ -122,16 +196,8 @@ pub fn error_samples(
                 "fill it, or leave this row out of the identification data",
             ));
         }
-        let pose = Pose::from_vector(&gv);
-        let states = robot.inverse_kinematics(&pose).map_err(|e| {
-            data.error_at(
-                row,
-                Some(gt[0]),
-                format!("at the ground-truth pose: {e}"),
-                "check the ground truth and the robot geometry",
-            )
-        })?;
-        for ((q, cable, col, tcol), s) in cols.iter().zip(out.iter_mut()) {
+        let mut ctx = EvalContext::new(robot, &gv, &mut cache);
+        for ((col, tcol, kind), s) in cols.iter().zip(out.iter_mut()) {
             let z = data.value(row, *col);
             if z.is_nan() {
                 return Err(data.error_at(
@@ -141,14 +207,31 @@ pub fn error_samples(
                     "fill it, or leave this row out",
                 ));
             }
-            let e = match (q, cable) {
-                (Quantity::CableLength, Some(c)) => z - states[c - 1].length,
-                (Quantity::SwivelAngle, Some(c)) => {
-                    wrap_angle(z - states[c - 1].swivel_angle.unwrap_or(0.0))
-                }
-                (Quantity::Ahrs(a), _) => wrap_angle(z - gv[3 + a]),
-                _ => unreachable!("cable channels carry their cable"),
+            let (h, _) = s.channel.predict(&mut ctx).map_err(|e| {
+                data.error_at(
+                    row,
+                    Some(gt[0]),
+                    format!("at the ground-truth pose: {e}"),
+                    "check the ground truth and the robot geometry",
+                )
+            })?;
+            let e = match kind {
+                ResidualKind::Angle => wrap_angle(z - h),
+                ResidualKind::Linear => z - h,
             };
+            if e.is_nan() || e.abs() > PLAUSIBLE_ERROR[1] {
+                return Err(data.error_at(
+                    row,
+                    Some(*col),
+                    format!(
+                        "the error of `{}` at the ground-truth pose is {e:e} {}, beyond any plausible measurement error ({:e})",
+                        s.label,
+                        s.quantity.unit(),
+                        PLAUSIBLE_ERROR[1]
+                    ),
+                    "check the gt_* cells of this row: the pose must lie in the robot's workspace",
+                ));
+            }
             s.signed.push(e);
             if let Some(tc) = tcol {
                 let tau = data.value(row, *tc);
@@ -288,73 +371,121 @@ pub fn identify(samples: Vec<ErrorSamples>, opt: &Options) -> Vec<ChannelModels>
         .collect()
 }
 
+/// Checks that every identified figure is finite; the message names the channel.
+pub fn check_finite(models: &[ChannelModels]) -> Result<(), String> {
+    for m in models {
+        let mut values = vec![("std", m.std), ("floor", m.floor)];
+        for (name, f) in [
+            ("linear", &m.linear),
+            ("inverse", &m.inverse),
+            ("polynomial", &m.polynomial),
+        ] {
+            if let Some(f) = f {
+                values.extend(f.coefficients.iter().map(|c| (name, *c)));
+            }
+        }
+        if let Some((name, v)) = values.into_iter().find(|(_, v)| !v.is_finite()) {
+            return Err(format!(
+                "the identified `{name}` model of `{}` is not finite ({v}); check the measurements, tensions and gt_* columns for extreme values",
+                m.samples.label
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// The model kinds written as files.
 pub const KINDS: [&str; 4] = ["constant", "linear", "inverse", "polynomial"];
 
-fn g(x: f64) -> String {
-    format!("{x:.6e}")
+/// `x` rounded to 7 significant digits: the precision the model files carry.
+fn g(x: f64) -> f64 {
+    format!("{x:.6e}").parse().unwrap_or(x)
+}
+
+/// A comment line's text: one line, control characters escaped (a path may hold a
+/// newline).
+fn comment(text: &str) -> String {
+    text.chars()
+        .flat_map(|c| {
+            if c.is_control() {
+                c.escape_default().collect::<Vec<_>>()
+            } else {
+                vec![c]
+            }
+        })
+        .collect()
+}
+
+/// `v` as an inline TOML value (a string quoted and escaped, a table `{ ... }`).
+fn value<T: Serialize + ?Sized>(v: &T) -> Result<String, toml::ser::Error> {
+    let mut out = String::new();
+    v.serialize(toml::ser::ValueSerializer::new(&mut out))?;
+    Ok(out)
 }
 
 /// The error-model file (TOML, SI) of one kind: tension models for cable channels,
 /// constants for the AHRS (and for any channel whose fit failed, with a comment).
+/// Keys and values are serialised (never formatted by hand), so any robot name or
+/// data path gives a valid file; numbers carry 7 significant digits. A standard
+/// deviation below the plausible range of the error-model files (noise-free data) is
+/// written as its lower end, [`PLAUSIBLE_ERROR`]`[0]`.
 pub fn model_file(
     robot: &Robot,
     models: &[ChannelModels],
     kind: &str,
     opt: &Options,
     source: &str,
-) -> String {
+) -> Result<String, String> {
+    let ser = |e: toml::ser::Error| format!("cannot serialise the {kind} error models: {e}");
     let mut s = format!(
-        "# Error models identified by `sheave fit-errors` from {source}\n# kind: {kind}; bins of {} N, bin peaks fitted by KDE-weighted least squares.\n# SI units: m for cable lengths, rad for angles, N for tensions.\nrobot = \"{}\"\ndescription = \"{kind} error models identified from {source}\"\n",
-        opt.bin, robot.name
+        "# Error models identified by `sheave fit-errors` from {}\n# kind: {kind}; bins of {} N, bin peaks fitted by KDE-weighted least squares.\n# SI units: m for cable lengths, rad for angles, N for tensions.\n",
+        comment(source),
+        opt.bin
     );
+    s += &format!(
+        "robot = {}\ndescription = {}\n",
+        value(&robot.name).map_err(ser)?,
+        value(&format!("{kind} error models identified from {source}")).map_err(ser)?
+    );
+    let min_e = PLAUSIBLE_ERROR[0];
     for m in models {
-        let q = m.samples.quantity;
-        let measure = match m.samples.cable {
-            Some(c) => format!("{{ type = \"{}\", cable = {c} }}", q.channel_type()),
-            None => format!("{{ type = \"{}\" }}", q.channel_type()),
-        };
-        let constant = format!("{{ type = \"constant\", std = {} }}", g(m.std.max(1e-12)));
-        let (error, comment) = match (kind, m.bins.is_some()) {
+        let constant: Box<dyn ErrorModel> = Box::new(Constant {
+            std: g(m.std.max(min_e)),
+        });
+        let floor = g(m.floor.max(min_e));
+        let (error, note): (Box<dyn ErrorModel>, String) = match (kind, m.bins.is_some()) {
             (_, false) | ("constant", _) => (
                 constant,
                 format!("std of {} samples", m.samples.signed.len()),
             ),
             ("linear", true) => match &m.linear {
                 Some(f) => (
-                    format!(
-                        "{{ type = \"linear\", a = {}, b = {}, floor = {} }}",
-                        g(f.coefficients[0]),
-                        g(f.coefficients[1]),
-                        g(m.floor)
-                    ),
+                    Box::new(Linear {
+                        a: g(f.coefficients[0]),
+                        b: g(f.coefficients[1]),
+                        floor,
+                    }),
                     quality(f),
                 ),
                 None => (constant, "linear fit failed: constant std instead".into()),
             },
             ("inverse", true) => match &m.inverse {
                 Some(f) => (
-                    format!(
-                        "{{ type = \"inverse\", c = {}, d = {}, floor = {} }}",
-                        g(f.coefficients[0]),
-                        g(f.coefficients[1]),
-                        g(m.floor)
-                    ),
+                    Box::new(Inverse {
+                        c: g(f.coefficients[0]),
+                        d: g(f.coefficients[1]),
+                        floor,
+                    }),
                     quality(f),
                 ),
                 None => (constant, "inverse fit failed: constant std instead".into()),
             },
             (_, true) => match &m.polynomial {
                 Some(f) => (
-                    format!(
-                        "{{ type = \"polynomial\", coefficients = [{}], floor = {} }}",
-                        f.coefficients
-                            .iter()
-                            .map(|c| g(*c))
-                            .collect::<Vec<_>>()
-                            .join(", "),
-                        g(m.floor)
-                    ),
+                    Box::new(Polynomial {
+                        coefficients: f.coefficients.iter().map(|c| g(*c)).collect(),
+                        floor,
+                    }),
                     quality(f),
                 ),
                 None => (
@@ -364,11 +495,14 @@ pub fn model_file(
             },
         };
         s += &format!(
-            "\n# {}: {comment}\n[[channel]]\nmeasure = {measure}\nerror = {error}\n",
-            m.samples.label
+            "\n# {}: {}\n[[channel]]\nmeasure = {}\nerror = {}\n",
+            m.samples.label,
+            comment(&note),
+            value(m.samples.channel.as_ref()).map_err(ser)?,
+            value(error.as_ref()).map_err(ser)?
         );
     }
-    s
+    Ok(s)
 }
 
 fn quality(f: &Fit) -> String {
@@ -397,6 +531,9 @@ pub fn table1(models: &[ChannelModels]) -> String {
             "deg",
         ),
     ] {
+        if !models.iter().any(|m| m.samples.quantity == q) {
+            continue;
+        }
         s += &format!(
             "{head} [{u}]:\n{:<6} {:>10}  {:<28} {:<28}\n",
             "cable", "StD", "linear", "inverse"
