@@ -78,6 +78,14 @@ fn solver_with(choice: SolverChoice, residual_stop: bool) -> AnySolver {
 
 /// Runs the subcommand.
 pub fn run(a: &EstimateArgs) -> Result<(), String> {
+    let mut outputs = crate::io::Outputs::new();
+    outputs.input(&a.robot).input(&a.errors).input(&a.data);
+    if let Some(p) = &a.effects {
+        outputs.input(p);
+    }
+    if let Some(p) = &a.output {
+        outputs.output(p)?;
+    }
     let robot = Robot::load(&a.robot).map_err(|e| e.to_string())?;
     let set = ChannelSet::load(&a.errors, &robot).map_err(|e| e.to_string())?;
     let data = Dataset::load(&a.data).map_err(|e| e.to_string())?;
@@ -98,7 +106,7 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         let model = EffectModel::load(&robot, path).map_err(|e| e.to_string())?;
         if !a.json {
             for n in model.notes() {
-                println!("note: {n}");
+                outln!("note: {n}");
             }
         }
         slack = model.uses_tensions();
@@ -132,17 +140,14 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
         let diag = a
             .diagnostics
             .then_some((labels.as_slice(), whitened.as_slice()));
-        write_poses(path, &data, &results, diag).map_err(|e| {
-            format!(
-                "{path}: cannot write the estimates: {e}; check the folder exists and is writable"
-            )
-        })?;
+        outputs.stage_with(path, |w| write_poses(w, &data, &results, diag))?;
     }
+    outputs.commit()?;
     let s = Summary::of(&results);
     if a.json {
-        println!("{}", serde_json::to_string_pretty(&s).expect("json"));
+        outln!("{}", serde_json::to_string_pretty(&s).expect("json"));
     } else {
-        print_summary(&s);
+        print_summary(&s)?;
         let weighs_tensions = est.channels().specs.iter().any(|s| s.error.needs_aux());
         if slack || s.slack_tension_samples > 0 {
             let what = match (slack, weighs_tensions) {
@@ -152,7 +157,7 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
                 (true, false) => "no stretch, sag or creep correction there",
                 _ => "the channels reading that tension had weight zero",
             };
-            println!(
+            outln!(
                 "samples with a missing, slack or negative tension ({what}): {}",
                 s.slack_tension_samples
             );
@@ -163,22 +168,22 @@ pub fn run(a: &EstimateArgs) -> Result<(), String> {
 
 /// Prints a summary as text: positions in cm and angles in degrees, as the
 /// reproductions print them (files stay in SI units).
-pub fn print_summary(s: &Summary) {
-    println!("samples: {}", s.samples);
-    println!("converged: {:.2} %", 100.0 * s.converged);
+pub fn print_summary(s: &Summary) -> Result<(), String> {
+    outln!("samples: {}", s.samples);
+    outln!("converged: {:.2} %", 100.0 * s.converged);
     if !s.failures.is_empty() {
         let f: Vec<String> = s.failures.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        println!("failed: {}", f.join(", "));
+        outln!("failed: {}", f.join(", "));
     }
     if s.implausible_samples > 0 {
-        println!(
+        outln!(
             "not good estimates although the solve converged: {} (outside_frame: the pose lies outside the robot's frame; impossible_reading: a cable length of 0 m or less; docs/estimation.md, \"Implausible estimates\")",
             s.implausible_samples
         );
     }
     if let Some(n) = s.poorly_determined_samples {
         let w: Vec<String> = s.weakest.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        println!(
+        outln!(
             "poorly determined (a standard deviation above 1 cm or 1 deg): {n}{}",
             if w.is_empty() {
                 String::new()
@@ -194,36 +199,37 @@ pub fn print_summary(s: &Summary) {
             } else {
                 String::new()
             };
-            println!(
+            outln!(
                 "position error: mean {:.4} cm, max {:.4} cm{over}",
                 pm * 100.0,
                 px * 100.0
             );
-            println!(
+            outln!(
                 "orientation error: mean {:.4} deg, max {:.4} deg{over}",
                 om.to_degrees(),
                 ox.to_degrees()
             );
         }
-        _ => println!("position/orientation error: no row has a complete gt_* pose, not computed"),
+        _ => outln!("position/orientation error: no row has a complete gt_* pose, not computed"),
     }
-    println!("iterations: mean {:.3}, max {}", s.iter_mean, s.iter_max);
-    println!(
+    outln!("iterations: mean {:.3}, max {}", s.iter_mean, s.iter_max);
+    outln!(
         "solve time: mean {:.2} us, max {:.2} us",
-        s.time_mean_us, s.time_max_us
+        s.time_mean_us,
+        s.time_max_us
     );
+    Ok(())
 }
 
 /// The diagnostics columns' channel labels and whitened residuals (row-major).
 type DiagColumns<'a> = Option<(&'a [String], &'a [f64])>;
 
 fn write_poses(
-    path: &str,
+    f: &mut impl Write,
     data: &Dataset,
     est: &[SampleEstimate],
     diag: DiagColumns<'_>,
 ) -> std::io::Result<()> {
-    let mut f = std::io::BufWriter::new(std::fs::File::create(path)?);
     write!(
         f,
         "t,x,y,z,roll,pitch,yaw,status,iterations,time_us,initial_cost,final_cost,pos_err,ori_err"

@@ -2,7 +2,7 @@
 
 use sheave_estimate::Dataset;
 use sheave_identify::{
-    ChannelModels, KINDS, Options, check_finite, error_samples, identify, model_file, svg, table1,
+    ChannelModels, KINDS, Options, check_finite, error_samples, identify, model_files, table1,
 };
 use sheave_model::Robot;
 use std::path::Path;
@@ -44,6 +44,12 @@ pub fn run(a: &FitErrorsArgs) -> Result<(), String> {
             a.degree
         ));
     }
+    let mut outputs = crate::io::Outputs::new();
+    outputs.input(&a.robot).input(&a.data);
+    outputs.dir(&a.output)?;
+    for kind in KINDS {
+        outputs.output(Path::new(&a.output).join(format!("{kind}.toml")))?;
+    }
     let robot = Robot::load(&a.robot).map_err(|e| e.to_string())?;
     let data = Dataset::load(&a.data).map_err(|e| e.to_string())?;
     if data.len() < 10 {
@@ -69,18 +75,14 @@ pub fn run(a: &FitErrorsArgs) -> Result<(), String> {
             a.data
         ));
     }
-    write_models(
-        &robot,
-        &models,
-        &opt,
-        &a.data,
-        Path::new(&a.output),
-        a.plots,
-    )?;
-    print!("{}", table1(&models));
-    print_quality(&models);
+    for (name, text) in model_files(&robot, &models, &opt, &a.data, a.plots)? {
+        outputs.stage(Path::new(&a.output).join(name), text)?;
+    }
+    outputs.commit()?;
+    out!("{}", table1(&models));
+    print_quality(&models)?;
     let plots = Path::new(&a.output).join("plots");
-    println!(
+    outln!(
         "wrote {} model files to {}{}",
         KINDS.len(),
         a.output,
@@ -93,43 +95,9 @@ pub fn run(a: &FitErrorsArgs) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes the four model files (and plots) into `dir`.
-pub fn write_models(
-    robot: &Robot,
-    models: &[ChannelModels],
-    opt: &Options,
-    source: &str,
-    dir: &Path,
-    plots: bool,
-) -> Result<(), String> {
-    let io = |p: &Path, e: std::io::Error| {
-        format!(
-            "{}: cannot write: {e}; check that the folder can be created and written",
-            p.display()
-        )
-    };
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    for kind in KINDS {
-        let p = dir.join(format!("{kind}.toml"));
-        let text = model_file(robot, models, kind, opt, source)?;
-        std::fs::write(&p, text).map_err(|e| io(&p, e))?;
-    }
-    if plots {
-        let pd = dir.join("plots");
-        std::fs::create_dir_all(&pd).map_err(|e| io(&pd, e))?;
-        for m in models {
-            if let Some(svg) = svg::plot(m) {
-                let p = pd.join(format!("{}.svg", m.samples.label));
-                std::fs::write(&p, svg).map_err(|e| io(&p, e))?;
-            }
-        }
-    }
-    Ok(())
-}
-
 /// Prints RMSE, R^2 and samples per bin of every fit.
-pub fn print_quality(models: &[ChannelModels]) {
-    println!("fit quality on the bin peaks (RMSE in SI units):");
+pub fn print_quality(models: &[ChannelModels]) -> Result<(), String> {
+    outln!("fit quality on the bin peaks (RMSE in SI units):");
     for m in models {
         let Some(b) = &m.bins else { continue };
         let (mn, mx) = (
@@ -142,7 +110,7 @@ pub fn print_quality(models: &[ChannelModels]) {
                 .map(|f| format!("RMSE {:.2e} R^2 {:.3}", f.rmse, f.r2))
                 .unwrap_or_else(|| "-".into())
         };
-        println!(
+        outln!(
             "  {:<8} bins {:>4} (samples per bin min {mn}, mean {mean:.0}, max {mx}); linear {}; inverse {}; polynomial {}",
             m.samples.label,
             b.tau.len(),
@@ -155,7 +123,8 @@ pub fn print_quality(models: &[ChannelModels]) {
             .flatten()
             .filter_map(|f| f.note.as_ref())
         {
-            println!("    note: {note}");
+            outln!("    note: {note}");
         }
     }
+    Ok(())
 }

@@ -1,7 +1,7 @@
 //! Writing the experiments' output files, and finding the repository's shipped files
 //! (robots, models, trajectories, docs) the experiments read.
 
-use sheave_identify::{ChannelModels, KINDS, Options, model_file, svg};
+use sheave_identify::{ChannelModels, Options, model_files};
 use sheave_model::Robot;
 use std::path::{Path, PathBuf};
 
@@ -42,26 +42,12 @@ pub fn write_models(
     dir: &Path,
     plots: bool,
 ) -> Result<(), String> {
-    let io = |p: &Path, e: std::io::Error| {
-        format!(
-            "{}: cannot write: {e}; check that the folder can be created and written",
-            p.display()
-        )
-    };
-    std::fs::create_dir_all(dir).map_err(|e| io(dir, e))?;
-    for kind in KINDS {
-        let p = dir.join(format!("{kind}.toml"));
-        std::fs::write(&p, model_file(robot, models, kind, opt, source)?).map_err(|e| io(&p, e))?;
-    }
-    if plots {
-        let pd = dir.join("plots");
-        std::fs::create_dir_all(&pd).map_err(|e| io(&pd, e))?;
-        for m in models {
-            if let Some(svg) = svg::plot(m) {
-                let p = pd.join(format!("{}.svg", m.samples.label));
-                std::fs::write(&p, svg).map_err(|e| io(&p, e))?;
-            }
+    for (name, text) in model_files(robot, models, opt, source, plots)? {
+        let p = dir.join(name);
+        if let Some(parent) = p.parent() {
+            std::fs::create_dir_all(parent).map_err(|e| io_error(parent, e))?;
         }
+        std::fs::write(&p, text).map_err(|e| io_error(&p, e))?;
     }
     Ok(())
 }

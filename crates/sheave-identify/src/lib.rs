@@ -12,15 +12,18 @@
 //!    ([`fit::kde_weights`]), for the `linear` (b <= 0 enforced), `inverse` (c >= 0)
 //!    and `polynomial` models, and the `constant` baseline (the errors' standard
 //!    deviation) ([`identify::identify`]);
-//! 4. ready-to-use error-model files ([`identify::model_file`]), the paper's Table 1
+//! 4. ready-to-use error-model files ([`identify::model_file`], all of them with the
+//!    plots: [`files::model_files`]), the paper's Table 1
 //!    ([`identify::table1`]) and SVG plots ([`svg::plot`]).
 
 #![deny(missing_docs)]
 
+pub mod files;
 pub mod fit;
 pub mod identify;
 pub mod svg;
 
+pub use files::model_files;
 pub use identify::{
     ChannelModels, ErrorSamples, KINDS, Options, Quantity, channel_error_samples, check_finite,
     dataset_channels, error_samples, identify, model_file, table1,
