@@ -253,10 +253,7 @@ fn simulate(rig: &Rig, effects: Effects, label: &str) -> (sheave_estimate::Datas
         unstretched_lengths: Some(h.unstretched_lengths.clone()),
         encoder_lengths: Some(h.encoder_lengths.clone()),
     };
-    let mut buf = Vec::new();
-    ds.write_csv(&mut buf).unwrap();
-    let text = String::from_utf8(buf).unwrap();
-    let data = sheave_estimate::Dataset::from_csv_str(&text, label).unwrap();
+    let data = sheave_experiments::convert::to_estimate(&ds, label).unwrap();
     (data, sc)
 }
 

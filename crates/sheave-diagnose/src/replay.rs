@@ -327,9 +327,14 @@ mod tests {
         let s = Scenario::from_effects("truth", effects);
         let mut sim = Simulator::new(r, &s, 3).unwrap();
         let ds = sim.run(&steps, "scan", &mut |_, _| {}).unwrap();
-        let mut buf = Vec::new();
-        ds.write_csv(&mut buf).unwrap();
-        Dataset::from_csv_str(std::str::from_utf8(&buf).unwrap(), "scan.csv").unwrap()
+        let data = ds
+            .rows
+            .iter()
+            .flat_map(|s| ds.values(s))
+            .map(|v| v.unwrap_or(f64::NAN))
+            .collect();
+        let columns: Vec<&str> = ds.columns.iter().map(String::as_str).collect();
+        Dataset::from_columns("scan.csv", &columns, data).unwrap()
     }
 
     #[test]
