@@ -368,7 +368,7 @@ impl Dataset {
             ));
         };
         let n = columns.len();
-        if data.len() % n != 0 {
+        if !data.len().is_multiple_of(n) {
             return Err(err(
                 0,
                 None,
