@@ -1,7 +1,10 @@
-//! Figs. 6-7 as SVG heatmaps: the one SVG writer of the experiments.
+//! Figs. 6-7 as SVG heatmaps, written with sheave's one SVG writer (`sheave-plot`).
 
 use sheave_control::closed_loop::GridPoseResult;
-use std::fmt::Write as _;
+use sheave_plot::{Prec, Svg};
+
+/// Numbers in the shortest round-trip form.
+const S: Prec = Prec::Shortest;
 
 /// Viridis, sampled at 9 points (matplotlib's table), linearly interpolated.
 fn colour(v: f64) -> String {
@@ -84,17 +87,24 @@ pub(super) fn heatmaps(r0: &[GridPoseResult], r1: &[GridPoseResult], position: b
     let bar_w = 18.0;
     let width = mx + 2.0 * panel + gap + 110.0;
     let height = my + 2.0 * (panel + 70.0);
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{width}" height="{height}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = writeln!(s, r#"<rect width="100%" height="100%" fill="white"/>"#);
-    let _ = writeln!(
-        s,
-        r#"<text x="{}" y="22" font-size="15" text-anchor="middle">IPAnema 3 {what} [{unit}], x-y plane (z = 0 m): IK (left) vs DCLM (right), simulated</text>"#,
-        width / 2.0
-    );
+    let mut svg = Svg::new();
+    svg.root(width, height, false)
+        .attr("font-family", "sans-serif")
+        .attr("font-size", "12")
+        .open();
+    svg.el("rect")
+        .attr("width", "100%")
+        .attr("height", "100%")
+        .attr("fill", "white")
+        .end();
+    svg.el("text")
+        .num("x", width / 2.0, S)
+        .attr("y", "22")
+        .attr("font-size", "15")
+        .attr("text-anchor", "middle")
+        .text(&format!(
+            "IPAnema 3 {what} [{unit}], x-y plane (z = 0 m): IK (left) vs DCLM (right), simulated"
+        ));
     for (row, (res, label)) in [(r0, "without payload"), (r1, "73 kg payload")]
         .iter()
         .enumerate()
@@ -143,105 +153,78 @@ pub(super) fn heatmaps(r0: &[GridPoseResult], r1: &[GridPoseResult], position: b
                     let y = yb - (j as f64 + 0.5) / cells as f64 * (yb - ya);
                     let v = bilinear(&xs, &ys, &g, x, y);
                     if v.is_finite() {
-                        let _ = writeln!(
-                            s,
-                            r#"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{}"/>"#,
-                            x0 + i as f64 * c,
-                            y0 + j as f64 * c,
-                            c + 0.3,
-                            c + 0.3,
-                            colour(v / vmax)
-                        );
+                        let (px, py) = (x0 + i as f64 * c, y0 + j as f64 * c);
+                        svg.rect(px, py, c + 0.3, c + 0.3, Prec::Fixed(1))
+                            .attr("fill", &colour(v / vmax))
+                            .end();
                     }
                 }
             }
             for r in res.iter() {
-                let _ = writeln!(
-                    s,
-                    r#"<circle cx="{:.2}" cy="{:.2}" r="3" fill="black"><title>({}, {}) m: {:.3} {unit}</title></circle>"#,
-                    sx(r.target[0]),
-                    sy(r.target[1]),
-                    r.target[0],
-                    r.target[1],
-                    f(r)
-                );
+                let at = [sx(r.target[0]), sy(r.target[1])];
+                svg.circle(at, 3.0, Prec::Fixed(2))
+                    .attr("fill", "black")
+                    .title(&format!(
+                        "({}, {}) m: {:.3} {unit}",
+                        r.target[0],
+                        r.target[1],
+                        f(r)
+                    ));
             }
-            let _ = writeln!(
-                s,
-                r#"<rect x="{x0}" y="{y0}" width="{panel}" height="{panel}" fill="none" stroke="black"/>"#
-            );
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{}" text-anchor="middle">{name}, {label}</text>"#,
-                x0 + panel / 2.0,
-                y0 - 6.0
-            );
+            svg.rect(x0, y0, panel, panel, S)
+                .attr("fill", "none")
+                .attr("stroke", "black")
+                .end();
+            svg.text_at(x0 + panel / 2.0, y0 - 6.0, "middle", S)
+                .text(&format!("{name}, {label}"));
             for x in &xs {
-                let _ = writeln!(
-                    s,
-                    r#"<text x="{:.1}" y="{:.1}" text-anchor="middle" font-size="10">{x}</text>"#,
-                    sx(*x),
-                    y0 + panel + 14.0
-                );
+                svg.text_at(sx(*x), y0 + panel + 14.0, "middle", Prec::Fixed(1))
+                    .attr("font-size", "10")
+                    .text(&format!("{x}"));
             }
             for y in &ys {
-                let _ = writeln!(
-                    s,
-                    r#"<text x="{:.1}" y="{:.1}" text-anchor="end" font-size="10">{y}</text>"#,
-                    x0 - 4.0,
-                    sy(*y) + 4.0
-                );
+                svg.text_at(x0 - 4.0, sy(*y) + 4.0, "end", Prec::Fixed(1))
+                    .attr("font-size", "10")
+                    .text(&format!("{y}"));
             }
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{}" text-anchor="middle">x [m]</text>"#,
-                x0 + panel / 2.0,
-                y0 + panel + 30.0
-            );
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{}" text-anchor="middle" transform="rotate(-90 {} {})">y [m]</text>"#,
-                x0 - 30.0,
-                y0 + panel / 2.0,
-                x0 - 30.0,
-                y0 + panel / 2.0
-            );
+            svg.text_at(x0 + panel / 2.0, y0 + panel + 30.0, "middle", S)
+                .text("x [m]");
+            let at = [x0 - 30.0, y0 + panel / 2.0];
+            svg.text_at(at[0], at[1], "middle", S)
+                .rotate(-90.0, at, S)
+                .text("y [m]");
         }
         // Colour bar of the row.
         let bx = mx + 2.0 * panel + gap + 20.0;
         let steps = 64;
         for k in 0..steps {
             let v = 1.0 - (k as f64 + 0.5) / steps as f64;
-            let _ = writeln!(
-                s,
-                r#"<rect x="{bx}" y="{:.2}" width="{bar_w}" height="{:.2}" fill="{}"/>"#,
-                y0 + k as f64 * panel / steps as f64,
-                panel / steps as f64 + 0.3,
-                colour(v)
-            );
+            svg.el("rect")
+                .num("x", bx, S)
+                .num("y", y0 + k as f64 * panel / steps as f64, Prec::Fixed(2))
+                .num("width", bar_w, S)
+                .num("height", panel / steps as f64 + 0.3, Prec::Fixed(2))
+                .attr("fill", &colour(v))
+                .end();
         }
-        let _ = writeln!(
-            s,
-            r#"<rect x="{bx}" y="{y0}" width="{bar_w}" height="{panel}" fill="none" stroke="black"/>"#
-        );
+        svg.rect(bx, y0, bar_w, panel, S)
+            .attr("fill", "none")
+            .attr("stroke", "black")
+            .end();
         for k in 0..=4 {
             let v = vmax * k as f64 / 4.0;
             let y = y0 + panel - panel * k as f64 / 4.0;
-            let _ = writeln!(
-                s,
-                r#"<text x="{}" y="{:.1}" font-size="10">{:.3}</text>"#,
-                bx + bar_w + 4.0,
-                y + 4.0,
-                v
-            );
+            svg.el("text")
+                .num("x", bx + bar_w + 4.0, S)
+                .num("y", y + 4.0, Prec::Fixed(1))
+                .attr("font-size", "10")
+                .text(&format!("{v:.3}"));
         }
-        let _ = writeln!(
-            s,
-            r#"<text x="{}" y="{}" font-size="11">[{unit}]</text>"#,
-            bx,
-            y0 - 6.0
-        );
+        svg.el("text")
+            .num("x", bx, S)
+            .num("y", y0 - 6.0, S)
+            .attr("font-size", "11")
+            .text(&format!("[{unit}]"));
     }
-    s.push_str("</svg>\n");
-    s
+    svg.finish()
 }
