@@ -5,7 +5,7 @@
 //! Given lengths `l_hat` (m), the FK pose minimises
 //! `f(x) = 1/2 sum_i w_i (l_i(x) - l_hat_i)^2`
 //! with `l_i` the *pulley* model (`docs/kinematics.md`: wrap on the swivel pulley plus the
-//! straight segment, the DCLM paper's ref. [11]) or the *standard* model (the DCLM
+//! straight segment, the DCLM paper's ref. \[11\]) or the *standard* model (the DCLM
 //! paper's Eq. 1: a straight line from the frame anchor, here the pulley entry point
 //! D, to the platform anchor). It is solved by the project's estimator (Gauss-Newton,
 //! analytic Jacobians, allocation-free; [`sheave_estimate::Estimator::solve_in`]), warm
@@ -13,7 +13,7 @@
 //! begins at the centre of the intersected bounding boxes and uses
 //! Levenberg-Marquardt.
 //!
-//! # Pretensioned springs (the DCLM paper's ref. [15])
+//! # Pretensioned springs (the DCLM paper's ref. \[15\])
 //! Replace every cable by a pretensioned linear spring of stiffness `k_i` whose
 //! length at zero extra force is `l_hat_i`: its potential energy is
 //! `U(x) = sum_i k_i/2 (l_i(x) - l_hat_i)^2`, which is `f` with `w_i = k_i`. With equal
@@ -46,7 +46,7 @@ use sheave_model::{PointAnchor, Pose, PoseFrame, PoseVector, Robot};
 pub enum LengthModel {
     /// Straight line from D to the platform anchor (the DCLM paper's Eq. 1).
     Standard,
-    /// Swivel pulley: wrap plus straight segment (the paper's ref. [11]; `docs/kinematics.md`).
+    /// Swivel pulley: wrap plus straight segment (the paper's ref. \[11\]; `docs/kinematics.md`).
     Pulley,
 }
 

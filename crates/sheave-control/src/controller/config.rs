@@ -18,7 +18,7 @@ pub struct DclmConfig {
     pub blend: f64,
     /// Controller tick (s): LPF1 and Eq. 2 are evaluated this often (paper: 1 ms).
     pub tick: f64,
-    /// LPF1 time constant (s) (not published; 0.05 s assumed, see [`Lpf1`]).
+    /// LPF1 time constant (s) (not published; 0.05 s assumed, see [`Lpf1`](crate::laser::Lpf1)).
     pub lpf_time_constant: f64,
     /// Kinematic model of FK and IK (paper: pulley).
     pub model: LengthModel,
