@@ -173,6 +173,17 @@ impl Svg {
         self.el("polyline").attr("points", &p.join(" "))
     }
 
+    /// `<path d="Mx,y Lx,y ..."` through `points` (an empty `d` for none); add the
+    /// stroke (and `fill="none"`).
+    pub fn path(&mut self, points: &[[f64; 2]], prec: Prec) -> Element<'_> {
+        let mut d = String::new();
+        for (k, [x, y]) in points.iter().enumerate() {
+            let cmd = if k == 0 { "M" } else { " L" };
+            let _ = write!(d, "{cmd}{},{}", num(*x, prec), num(*y, prec));
+        }
+        self.el("path").attr("d", &d)
+    }
+
     /// `<circle cx cy r`; add the fill.
     pub fn circle(&mut self, c: [f64; 2], r: f64, prec: Prec) -> Element<'_> {
         self.el("circle")
@@ -301,6 +312,9 @@ mod tests {
         svg.polyline(&[[0.0, 0.5], [1.0, f64::NAN]], Prec::Fixed(1))
             .attr("fill", "none")
             .end();
+        svg.path(&[[0.0, 1.0], [2.5, 3.0], [4.0, 5.0]], Prec::Fixed(1))
+            .attr("fill", "none")
+            .end();
         svg.circle([1.0, 2.0], 3.0, Prec::Fixed(2))
             .title("(1, 2) m");
         let out = svg.finish();
@@ -312,6 +326,7 @@ mod tests {
                 "<rect x=\"0.0\" y=\"0.0\" width=\"0.0\" height=\"0.0\" fill=\"white\"/>",
                 "<line x1=\"0\" y1=\"1\" x2=\"2\" y2=\"3\" stroke=\"black\"/>",
                 "<polyline points=\"0.0,0.5 1.0,0.0\" fill=\"none\"/>",
+                "<path d=\"M0.0,1.0 L2.5,3.0 L4.0,5.0\" fill=\"none\"/>",
                 "<circle cx=\"1.00\" cy=\"2.00\" r=\"3\"><title>(1, 2) m</title></circle>",
                 "</svg>\n"
             )
