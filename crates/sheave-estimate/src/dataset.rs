@@ -447,6 +447,8 @@ impl Dataset {
         let err = |line: usize, column: Option<&str>, message: String, hint: &str| DatasetError {
             file: source.to_string(),
             line,
+            // Line `r + 2` holds data row `r + 1`; the header (line 1) has no row.
+            row: line.checked_sub(1).filter(|&r| r > 0),
             column: column.map(str::to_string),
             message,
             hint: hint.to_string(),
@@ -529,6 +531,7 @@ impl Dataset {
             index,
             data,
             lines: (2..rows + 2).collect(),
+            rows: (1..rows + 1).collect(),
         })
     }
 }

@@ -16,6 +16,7 @@ pub fn to_estimate(ds: &sheave_sim::Dataset, name: &str) -> Result<Dataset, Stri
                     return Err(DatasetError {
                         file: name.to_string(),
                         line: r + 2,
+                        row: Some(r + 1),
                         column: Some(ds.columns[k].clone()),
                         message: format!("`{x}` is not a finite number"),
                         hint: "the simulator wrote a value that is not finite; check the scenario's parameters".into(),
