@@ -31,6 +31,17 @@ pub struct SimulateArgs {
     /// Output truth file (TOML): every effect with its parameters, and the homing.
     #[arg(long)]
     pub truth: Option<PathBuf>,
+    /// Write the dataset even when the simulated machine left the physical regime
+    /// (cables below `tension_min` or above `tension_max`, platform off its commanded
+    /// branch or drifted from the command; docs/simulator.md, "Physical sanity").
+    #[arg(long)]
+    pub allow_unphysical: bool,
+}
+
+/// Prints one line on stdout; a closed or full stdout is an error line, not a panic.
+fn say(line: &str) -> Result<(), String> {
+    writeln!(std::io::stdout().lock(), "{line}")
+        .map_err(|e| format!("cannot write to stdout: {e}; fix: check where the output goes"))
 }
 
 fn bar(len: u64) -> ProgressBar {
@@ -60,7 +71,20 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     let steps = traj
         .steps(&robot, args.samples)
         .map_err(|e| e.to_string())?;
-    let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| e.to_string())?;
+    // The scenario's effects against the robot first: their errors carry the
+    // scenario file's line and column.
+    scenario
+        .perturbations(&robot)
+        .map_err(|e| e.to_string())?;
+    // Then homing: its errors name the scenario file when they are about the
+    // scenario, else the robot file (the machine the robot file describes).
+    let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| {
+        if e.location.starts_with(&scenario.source) {
+            e.to_string()
+        } else {
+            format!("{}: {e}", args.robot.display())
+        }
+    })?;
     let pb = bar(steps.len() as u64);
     let label = args.trajectory.display().to_string();
     let ds = sim
@@ -68,6 +92,40 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     let out = &args.output;
+    let (Some(first), Some(last)) = (ds.rows.first(), ds.rows.last()) else {
+        return Err(format!(
+            "{label}: the trajectory recorded no sample, so the dataset would be empty; fix: give a trajectory with at least one recorded sample"
+        ));
+    };
+    let sanity = sim.sanity();
+    let summary = format!(
+        "simulated {} samples over {:.3} s (t = {:.3} .. {:.3} s); {}",
+        ds.rows.len(),
+        last.t - first.t,
+        first.t,
+        last.t,
+        sanity.summary()
+    );
+    if !sanity.is_clean() {
+        if !args.allow_unphysical {
+            return Err(format!(
+                "{label}: the simulated machine left the physical regime ({}), so {} was not written; fix: keep the trajectory inside the static workspace or remove the effect that pushes it out (docs/simulator.md, \"Physical sanity\"), or pass --allow-unphysical to write it anyway",
+                sanity.summary(),
+                out.display()
+            ));
+        }
+        eprintln!(
+            "warning: writing a dataset whose machine left the physical regime (--allow-unphysical)"
+        );
+    }
+    say(&summary)?;
+    if let Some((row, col, v)) = ds.first_non_finite() {
+        return Err(format!(
+            "{}: row {row} (line {}), column `{col}`: the simulated value {v} is not finite, so the dataset was not written; fix: keep the scenario's effect magnitudes within the plausible ranges of docs/effects.md",
+            out.display(),
+            row + 1
+        ));
+    }
     let file = std::fs::File::create(out)
         .map_err(|e| format!("{}: cannot create the dataset file: {e}; fix: check the directory exists and is writable", out.display()))?;
     let mut w = BufWriter::new(file);
@@ -77,6 +135,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
             out.display()
         )
     })?;
+    say(&format!("wrote {}", out.display()))?;
     if let Some(tp) = &args.truth {
         let truth = Truth {
             robot: robot.name.clone(),
@@ -92,6 +151,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
             .map_err(|e| format!("{}: {e}; fix: report this as a bug", tp.display()))?;
         std::fs::write(tp, text)
             .map_err(|e| format!("{}: cannot write the truth file: {e}; fix: check the directory exists and is writable", tp.display()))?;
+        say(&format!("wrote {}", tp.display()))?;
     }
     Ok(())
 }

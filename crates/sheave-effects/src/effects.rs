@@ -72,6 +72,88 @@ fn nonneg(v: &[f64], key: &str) -> Result<(), String> {
     }
 }
 
+/// `v` for a message: plain when of everyday size, in exponent form otherwise (a
+/// value of 1e308 is not printed as 309 digits).
+pub fn show(v: f64) -> String {
+    if v == 0.0 || (1e-4..1e9).contains(&v.abs()) || !v.is_finite() {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
+}
+
+/// Refuses a magnitude beyond the plausible range `|v| <= max` (docs/effects.md,
+/// "Plausible ranges"): the error names the entry, the range and why.
+fn within(v: &[f64], key: &str, max: f64, unit: &str, why: &str) -> Result<(), String> {
+    finite(v, key)?;
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    match v.iter().position(|x| x.abs() > max) {
+        None => Ok(()),
+        Some(k) => Err(format!(
+            "`{key}[{k}]` = {}{unit} is outside the plausible range -{max}..{max}{unit} ({why}); give a value within it",
+            show(v[k])
+        )),
+    }
+}
+
+/// The largest plausible noise standard deviation or offset of an angle (rad).
+/// Assumed: one radian; beyond, the sensor says nothing about the orientation.
+pub const MAX_ANGLE_ERROR: f64 = 1.0;
+
+/// The largest plausible length error of a channel or geometry offset (m). Assumed:
+/// one metre; calibration and sensor errors of a real machine are millimetres.
+pub const MAX_LENGTH_ERROR: f64 = 1.0;
+
+/// The largest plausible yaw drift rate (rad/s). Assumed: 0.1 rad/s (6 deg/s), a
+/// hundred times a poor MEMS gyro's bias.
+pub const MAX_YAW_DRIFT_RATE: f64 = 0.1;
+
+/// Checks that an envelope stays finite and within `max` over the cables' tension
+/// range `0..tension_max` (sampled at 101 points and at the ends).
+fn envelope_within(
+    robot: &Robot,
+    envelopes: &[Envelope],
+    key: &str,
+    max: f64,
+    unit: &str,
+) -> Result<(), String> {
+    for (k, (e, c)) in envelopes.iter().zip(&robot.cables).enumerate() {
+        e.validate()?;
+        for j in 0..=100 {
+            let tau = c.tension_max * j as f64 / 100.0;
+            let v = e.eval(tau);
+            if !(v.is_finite() && v <= max) {
+                return Err(format!(
+                    "`{key}[{k}]` reaches {} {unit} at a tension of {tau} N (cable {} limits up to {} N), outside the plausible range 0..{max} {unit}; give coefficients that keep the envelope within it",
+                    show(v), c.index, c.tension_max
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Refuses a tension error (noise or offset) larger than the cable's `tension_max`
+/// (assumed: such a load cell says nothing about the tension).
+fn tension_scale(robot: &Robot, v: &[f64], key: &str) -> Result<(), String> {
+    finite(v, key)?;
+    for (k, (x, c)) in v.iter().zip(&robot.cables).enumerate() {
+        if x.abs() > c.tension_max {
+            return Err(format!(
+                "`{key}[{k}]` = {} N is outside the plausible range -{t}..{t} N (cable {}'s `tension_max`; assumed: a larger error leaves no information on the tension); give a value within it",
+                show(*x),
+                c.index,
+                t = c.tension_max
+            ));
+        }
+    }
+    Ok(())
+}
+
 fn nonzero_cables(robot: &Robot, v: &[f64], f: fn(usize) -> Signal) -> Vec<Signal> {
     robot
         .cables
@@ -234,7 +316,13 @@ impl Effect for HomingOffset {
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         per_cable(ctx.robot, &self.offsets, "offsets")?;
-        finite(&self.offsets, "offsets")?;
+        within(
+            &self.offsets,
+            "offsets",
+            MAX_LENGTH_ERROR,
+            "m",
+            "assumed: homing errors of a real machine are millimetres",
+        )?;
         let t = if self.in_drive {
             &mut p.homing_drive
         } else {
@@ -251,6 +339,13 @@ fn vec3s(robot: &Robot, v: &[[f64; 3]], key: &str) -> Result<Vec<Vector3<f64>>, 
     per_cable(robot, v, key)?;
     let flat: Vec<f64> = v.iter().flatten().copied().collect();
     finite(&flat, key)?;
+    within(
+        &flat,
+        key,
+        MAX_LENGTH_ERROR,
+        "m",
+        "assumed: anchor calibration errors are millimetres",
+    )?;
     Ok(v.iter().map(|a| Vector3::new(a[0], a[1], a[2])).collect())
 }
 
@@ -401,9 +496,13 @@ impl Effect for SwivelFriction {
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         per_cable(ctx.robot, &self.envelopes, "envelopes")?;
-        for e in &self.envelopes {
-            e.validate()?;
-        }
+        envelope_within(
+            ctx.robot,
+            &self.envelopes,
+            "envelopes",
+            std::f64::consts::PI,
+            "rad",
+        )?;
         p.swivel_friction = Some(self.envelopes.clone());
         Ok(())
     }
@@ -488,6 +587,13 @@ impl Effect for AhrsNoise {
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         nonneg(&self.std, "std")?;
+        within(
+            &self.std,
+            "std",
+            MAX_ANGLE_ERROR,
+            "rad",
+            "assumed: beyond a radian the AHRS says nothing",
+        )?;
         check_correlation(self.correlation_time)?;
         p.ahrs_noise = Some((Vector3::from(self.std), ctx.stream));
         p.ahrs_noise_correlation = self.correlation_time;
@@ -515,8 +621,21 @@ impl Effect for YawDrift {
         "integrated gyro bias makes the heading drift when the magnetometer is disturbed or disabled"
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
-        finite(&[self.rate], "rate")?;
+        within(
+            &[self.rate],
+            "rate",
+            MAX_YAW_DRIFT_RATE,
+            "rad/s",
+            "assumed: a hundred times a poor MEMS gyro's bias",
+        )?;
         nonneg(&[self.random_walk], "random_walk")?;
+        within(
+            &[self.random_walk],
+            "random_walk",
+            MAX_ANGLE_ERROR,
+            "rad/sqrt(s)",
+            "assumed: a radian of heading lost in one second",
+        )?;
         p.yaw_drift = Some((self.rate, self.random_walk, ctx.stream));
         Ok(())
     }
@@ -540,7 +659,7 @@ impl Effect for LoadCellOffset {
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         per_cable(ctx.robot, &self.offsets, "offsets")?;
-        finite(&self.offsets, "offsets")?;
+        tension_scale(ctx.robot, &self.offsets, "offsets")?;
         for (a, b) in p.load_cell_offset.iter_mut().zip(&self.offsets) {
             *a += b;
         }
@@ -566,7 +685,13 @@ impl Effect for LoadCellGain {
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         per_cable(ctx.robot, &self.errors, "errors")?;
-        finite(&self.errors, "errors")?;
+        within(
+            &self.errors,
+            "errors",
+            0.5,
+            "",
+            "assumed: a load cell half off its calibration is broken, not miscalibrated",
+        )?;
         for (a, b) in p.load_cell_gain.iter_mut().zip(&self.errors) {
             *a += b;
         }
@@ -593,6 +718,7 @@ impl Effect for LoadCellNoise {
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         per_cable(ctx.robot, &self.std, "std")?;
         nonneg(&self.std, "std")?;
+        tension_scale(ctx.robot, &self.std, "std")?;
         p.load_cell_noise = Some((self.std.clone(), ctx.stream));
         Ok(())
     }
@@ -624,9 +750,21 @@ impl Effect for TrackerNoise {
         "the ground truth is itself a measurement (Vicon markers +-0.2 mm, Leica AT960 +-(15 um + 6 um/m))"
     }
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
-        nonneg(
-            &[self.position_std, self.rotation_std],
-            "position_std/rotation_std",
+        nonneg(&[self.position_std], "position_std")?;
+        nonneg(&[self.rotation_std], "rotation_std")?;
+        within(
+            &[self.position_std],
+            "position_std",
+            MAX_LENGTH_ERROR,
+            "m",
+            "assumed: trackers are accurate to millimetres",
+        )?;
+        within(
+            &[self.rotation_std],
+            "rotation_std",
+            MAX_ANGLE_ERROR,
+            "rad",
+            "assumed: beyond a radian the tracker says nothing",
         )?;
         p.tracker_noise = Some((self.position_std, self.rotation_std, ctx.stream));
         Ok(())
@@ -776,9 +914,12 @@ impl Effect for TensionNoise {
             return Err("`channel` must be `length`, `swivel` or `laser`".into());
         }
         per_cable(ctx.robot, &self.envelopes, "envelopes")?;
-        for e in &self.envelopes {
-            e.validate()?;
-        }
+        let (max, unit) = if self.channel == ChannelGroup::Swivel {
+            (std::f64::consts::PI, "rad")
+        } else {
+            (MAX_LENGTH_ERROR, "m")
+        };
+        envelope_within(ctx.robot, &self.envelopes, "envelopes", max, unit)?;
         check_correlation(self.correlation_time)?;
         p.tension_noise.push(TensionNoiseParams {
             group: self.channel,
@@ -813,9 +954,23 @@ impl Effect for Payload {
     fn origin(&self) -> &'static str {
         "an external load on the platform (the DCLM experiment's 73 kg) changes every tension and stretches the cables"
     }
-    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         nonneg(&[self.mass], "mass")?;
         finite(&self.center_of_gravity, "center_of_gravity")?;
+        let carry: f64 = ctx.robot.cables.iter().map(|c| c.tension_max).sum::<f64>() / 9.80665;
+        if self.mass > carry {
+            return Err(format!(
+                "`mass` = {} kg is more than the {carry:.1} kg all cables at their `tension_max` could hold (plausible range 0..{carry:.1} kg); give the payload in kg",
+                show(self.mass)
+            ));
+        }
+        within(
+            &self.center_of_gravity,
+            "center_of_gravity",
+            10.0,
+            "m",
+            "assumed: a payload's centre of gravity lies within metres of the platform",
+        )?;
         if p.payload.is_some() {
             return Err("a scenario takes one `payload` effect; merge them into one".into());
         }

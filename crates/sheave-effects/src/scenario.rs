@@ -30,6 +30,30 @@ use sheave_model::Robot;
 use sheave_model::description::line_column;
 use std::path::Path;
 
+/// `file:line:column` of a TOML error: its span when the parser gives one, else the
+/// line of the key an "unknown field" or "missing field" message names when the file
+/// has it, else the file alone (never a made-up `0:0`).
+pub fn toml_location(file: &str, text: &str, e: &toml::de::Error) -> String {
+    if let Some(s) = e.span() {
+        let (line, col) = line_column(text, s.start);
+        return format!("{file}:{line}:{col}");
+    }
+    let msg = e.message();
+    if let Some(rest) = msg.split("unknown field `").nth(1)
+        && let Some(key) = rest.split('`').next()
+    {
+        for (k, l) in text.lines().enumerate() {
+            let t = l.trim_start();
+            if t.strip_prefix(key)
+                .is_some_and(|r| r.trim_start().starts_with('='))
+            {
+                return format!("{file}:{}:{}", k + 1, l.len() - t.len() + 1);
+            }
+        }
+    }
+    file.to_string()
+}
+
 /// Homing: options for the simulator, and the state at homing where it is known (a
 /// truth file records it; the estimator's effect model uses it as its reference).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -88,6 +112,10 @@ pub struct Scenario {
     /// Where each effect is, for error messages (`file:line:column`).
     #[serde(skip)]
     pub locations: Vec<String>,
+    /// The file the scenario was read from (empty for one built in code), for error
+    /// messages about the scenario as a whole.
+    #[serde(skip)]
+    pub source: String,
 }
 
 #[derive(Deserialize)]
@@ -131,6 +159,7 @@ impl Scenario {
             homing: Homing::default(),
             effects: Vec::new(),
             locations: Vec::new(),
+            source: String::new(),
         }
     }
 
@@ -149,6 +178,7 @@ impl Scenario {
             homing: Homing::default(),
             effects,
             locations,
+            source: String::new(),
         }
     }
 
@@ -169,10 +199,7 @@ impl Scenario {
     /// Parses a scenario; `file` names it in errors.
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, EffectsError> {
         let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
-            let (line, col) = e
-                .span()
-                .map(|s| line_column(text, s.start))
-                .unwrap_or((0, 0));
+            let location = toml_location(file, text, &e);
             let msg = e.message().trim().replace('\n', " ");
             let hint = if msg.contains("unknown variant")
                 || msg.contains("unknown") && msg.contains("type")
@@ -186,7 +213,7 @@ impl Scenario {
             } else {
                 "correct the TOML at that place (docs/effects.md documents the format)".to_string()
             };
-            EffectsError::new(format!("{file}:{line}:{col}"), msg, hint)
+            EffectsError::new(location, msg, hint)
         })?;
         let mut effects = Vec::with_capacity(raw.effects.len());
         let mut locations = Vec::with_capacity(raw.effects.len());
@@ -205,7 +232,18 @@ impl Scenario {
             homing: raw.homing,
             effects,
             locations,
+            source: file.to_string(),
         })
+    }
+
+    /// Where the scenario as a whole is, for error messages: its file (with the
+    /// scenario's name), or `scenario `name`` for one built in code.
+    pub fn origin(&self) -> String {
+        if self.source.is_empty() {
+            format!("scenario `{}`", self.name)
+        } else {
+            format!("{} (scenario `{}`)", self.source, self.name)
+        }
     }
 
     /// Validates every effect against `robot` and folds them into [`Perturbations`].
@@ -263,7 +301,7 @@ impl Scenario {
             && !(t.is_finite() && t > 0.0)
         {
             return Err(EffectsError::new(
-                format!("scenario `{}`", self.name),
+                self.origin(),
                 format!("homing.tension_target = {t} is not a positive tension"),
                 "give a tension in N inside the cables' limits",
             ));

@@ -139,9 +139,36 @@ impl Dataset {
         v
     }
 
+    /// The first infinite or NaN value, as `(row, column name, value)` with `row` the
+    /// 1-based data row (the file's line is `row + 1`, after the header).
+    pub fn first_non_finite(&self) -> Option<(usize, &str, f64)> {
+        for (r, s) in self.rows.iter().enumerate() {
+            for (c, v) in self.values(s).iter().enumerate() {
+                if let Some(x) = v
+                    && !x.is_finite()
+                {
+                    return Some((r + 1, &self.columns[c], *x));
+                }
+            }
+        }
+        None
+    }
+
     /// Writes the CSV (header row first, `{}` formatting of f64 so values round-trip
     /// exactly and the bytes depend only on the values; empty cells for `None`).
+    /// A dataset holding an infinite or NaN value is refused (an `InvalidData` error
+    /// naming the row and column) before anything is written: the last defence against
+    /// an effect whose magnitude escaped validation.
     pub fn write_csv<W: Write>(&self, mut w: W) -> std::io::Result<()> {
+        if let Some((row, col, v)) = self.first_non_finite() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "row {row} (line {}), column `{col}`: the simulated value {v} is not finite; an effect's magnitude is beyond any machine (docs/effects.md gives the plausible ranges)",
+                    row + 1
+                ),
+            ));
+        }
         writeln!(w, "{}", self.columns.join(","))?;
         let mut line = String::with_capacity(512);
         for s in &self.rows {

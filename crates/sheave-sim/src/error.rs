@@ -89,7 +89,27 @@ pub enum StaticsError {
     /// A bad value reached the solver.
     #[error("invalid input: {0}")]
     Invalid(String),
+    /// A matrix of the statics holds an infinite or NaN entry: some magnitude of the
+    /// robot (mass, anchors, radii, home pose) is beyond double precision.
+    #[error("{what} holds an infinite or NaN entry")]
+    NonFinite {
+        /// Which matrix.
+        what: String,
+    },
+    /// A matrix decomposition did not converge within its iteration cap.
+    #[error("{what}: the decomposition did not converge in {iterations} iterations")]
+    NotConverged {
+        /// Which matrix.
+        what: String,
+        /// The cap that was reached.
+        iterations: usize,
+    },
 }
+
+/// The hint for a geometry or magnitude failure: where the robot's numbers are
+/// themselves implausible (a mass, radius or coordinate beyond any machine), moving
+/// the poses cannot help, so the hint names the robot file.
+const MAGNITUDE_HINT: &str = "check the robot file's magnitudes: mass in kg, anchors, pulley radii and home in m, all of a real machine's size (docs/robots.md)";
 
 /// A simulator error: one line with what, where and how to fix it.
 #[derive(Clone, Debug, PartialEq)]
@@ -119,9 +139,11 @@ impl SimError {
     /// Wraps a statics failure at `location` with the default hint for it.
     pub fn statics(location: impl Into<String>, e: &StaticsError) -> Self {
         let hint = match e {
+            StaticsError::Geometry(GeometryError::NonFinite { .. }) => MAGNITUDE_HINT,
             StaticsError::Geometry(_) => {
                 "keep the commanded poses inside the frame, away from the pulleys"
             }
+            StaticsError::NonFinite { .. } | StaticsError::NotConverged { .. } => MAGNITUDE_HINT,
             StaticsError::NoEquilibrium { .. } | StaticsError::Unstable { .. } => {
                 "keep the commanded pose inside the static workspace (every tension above a few newtons) or shorten the trajectory step"
             }

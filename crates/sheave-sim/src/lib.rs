@@ -7,9 +7,11 @@
 // clearer there than zipped iterators, and solver return tuples are local plumbing.
 #![allow(clippy::needless_range_loop, clippy::type_complexity)]
 
+pub mod bounded;
 pub mod dataset;
 pub mod error;
 pub mod kinematics;
+pub mod sanity;
 pub mod simulator;
 pub mod statics;
 pub mod trajectory;
@@ -22,6 +24,7 @@ pub use dataset::{Dataset, HomingTruth, Sample, Truth};
 pub use error::{SimError, StaticsError};
 pub use scenario::Scenario;
 pub use sheave_effects::{ChannelGroup, Effect, Envelope, Perturbations, Signal};
+pub use sanity::{SanityLimits, SanityReport};
 pub use simulator::{Simulator, TrueState};
 pub use statics::{CableLaw, Equilibrium, Machine, StaticsOptions};
 pub use trajectory::{Step, Trajectory, TrajectorySource};

@@ -25,6 +25,7 @@
 use crate::dataset::{Dataset, HomingTruth, Sample};
 use crate::effects::{ChannelGroup, Perturbations};
 use crate::error::{SimError, StaticsError};
+use crate::sanity::{SanityLimits, SanityReport};
 use crate::scenario::Scenario;
 use crate::statics::{
     CableLaw, Equilibrium, Machine, StaticsOptions, forward_statics, inverse_geometrico_static,
@@ -82,6 +83,41 @@ pub struct Simulator {
     last_sample_time: Option<f64>,
     history: VecDeque<Sample>,
     max_latency: f64,
+    /// Sanity of every sample measured so far.
+    sanity: SanityReport,
+    /// `(cable number, tension_min, tension_max)` per cable.
+    tension_limits: Vec<(usize, f64, f64)>,
+}
+
+/// The most memory a run's steps and dataset may take in memory (bytes): a run that
+/// would need more is refused up front with the figure. Assumed: 4 GiB, what a
+/// laptop can spare; about 7 million samples of a 4-cable robot.
+pub const MEMORY_LIMIT: usize = 4 << 30;
+
+/// The memory one recorded sample of `robot` takes in a run (bytes): its step, its
+/// row and the row's four per-cable vectors (an estimate: allocator overhead aside).
+pub fn bytes_per_sample(robot: &Robot) -> usize {
+    std::mem::size_of::<Step>()
+        + std::mem::size_of::<Sample>()
+        + 4 * robot.cable_count() * std::mem::size_of::<Option<f64>>()
+}
+
+/// Refuses, with the figure it would need, a run of `samples` recorded samples (and
+/// `steps` steps in all) of `robot` that would not fit in [`MEMORY_LIMIT`].
+pub fn check_memory(robot: &Robot, steps: usize, samples: usize) -> Result<(), String> {
+    let need = steps as f64 * std::mem::size_of::<Step>() as f64
+        + samples as f64 * (bytes_per_sample(robot) - std::mem::size_of::<Step>()) as f64;
+    if need > MEMORY_LIMIT as f64 {
+        let per = bytes_per_sample(robot);
+        return Err(format!(
+            "the run would need about {:.1} GB for {samples} samples ({per} B each on robot `{}`); the limit is {:.1} GB, about {} samples",
+            need / 1e9,
+            robot.name,
+            MEMORY_LIMIT as f64 / 1e9,
+            MEMORY_LIMIT / per
+        ));
+    }
+    Ok(())
 }
 
 fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -149,7 +185,7 @@ impl Simulator {
         let pert = scenario.perturbations(robot)?;
         if pert.sag.is_some() && pert.stiffness.is_none() {
             return Err(SimError::new(
-                format!("scenario `{}`", scenario.name),
+                scenario.origin(),
                 "the `sag` effect needs elastic cables: an inextensible heavy cable cannot span its own length",
                 "add an `elasticity` effect to the scenario",
             ));
@@ -168,14 +204,14 @@ impl Simulator {
             || pert.creep.is_some();
         if mismatch && pert.stiffness.is_none() {
             return Err(SimError::new(
-                format!("scenario `{}`", scenario.name),
+                scenario.origin(),
                 "the machine differs from the model (geometry, drive or creep effects) but its cables are inextensible: the statics would be ill-posed (IRMA4U's stiff yaw mode turns a 2 mm mismatch into ~10 deg of yaw and two slack cables)",
                 "add an `elasticity` effect (the robot file's EA values are plausible)",
             ));
         }
         if let Some((g, d)) = pert.latency.iter().find(|l| l.1 < 0.0) {
             return Err(SimError::new(
-                format!("scenario `{}`", scenario.name),
+                scenario.origin(),
                 format!(
                     "latency of the {g:?} group is negative ({d} s): a simulated sensor cannot report the future"
                 ),
@@ -289,6 +325,12 @@ impl Simulator {
             last_sample_time: None,
             history: VecDeque::new(),
             max_latency,
+            sanity: SanityReport::new(SanityLimits::default()),
+            tension_limits: robot
+                .cables
+                .iter()
+                .map(|c| (c.index, c.tension_min, c.tension_max))
+                .collect(),
         };
         sim.solve("the first equilibrium after homing (payload added)")?;
         Ok(sim)
@@ -344,6 +386,18 @@ impl Simulator {
     /// The commanded encoder lengths (m).
     pub fn commanded_lengths(&self) -> &[f64] {
         &self.l_cmd
+    }
+
+    /// The physical sanity of every sample measured since construction
+    /// ([`Simulator::measure`], [`Simulator::run`]): true tensions against the robot's
+    /// limits, the true pose against the command.
+    pub fn sanity(&self) -> &SanityReport {
+        &self.sanity
+    }
+
+    /// Replaces the sanity thresholds (the counts so far are kept).
+    pub fn set_sanity_limits(&mut self, limits: SanityLimits) {
+        self.sanity.limits = limits;
     }
 
     /// Replaces the statics options (tolerances, iteration limits).
@@ -453,9 +507,17 @@ impl Simulator {
         &mut self.rngs[k].1
     }
 
-    /// Reads every sensor at the current time (noise drawn, latency applied).
+    /// Reads every sensor at the current time (noise drawn, latency applied), and adds
+    /// the true state's sanity to [`Simulator::sanity`].
     pub fn measure(&mut self, segment: i64) -> Sample {
         let n = self.robot.cable_count();
+        self.sanity.check(
+            self.time,
+            &self.eq.tensions,
+            &self.tension_limits,
+            &self.eq.pose,
+            self.cmd_pose.as_ref(),
+        );
         let frame = PoseFrame::new(&self.eq.pose);
         let dt = self
             .last_sample_time
@@ -649,7 +711,9 @@ impl Simulator {
 
     /// Runs an expanded trajectory under plain inverse-kinematics control and returns
     /// the dataset of its recorded steps. `progress(done, total)` is called now and
-    /// then. Errors name the step.
+    /// then. Errors name the step. A run whose dataset would not fit in
+    /// [`MEMORY_LIMIT`] is refused before it starts; the physical sanity of the
+    /// recorded samples is in [`Simulator::sanity`] afterwards.
     pub fn run(
         &mut self,
         steps: &[Step],
@@ -657,7 +721,15 @@ impl Simulator {
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Dataset, SimError> {
         let mut ds = Dataset::new(&self.robot);
-        ds.rows.reserve(steps.iter().filter(|s| s.record).count());
+        let recorded = steps.iter().filter(|s| s.record).count();
+        check_memory(&self.robot, steps.len(), recorded).map_err(|m| {
+            SimError::new(
+                label,
+                m,
+                "simulate fewer samples (--samples, or the trajectory's `samples`), or split the run",
+            )
+        })?;
+        ds.rows.reserve(recorded);
         let total = steps.len();
         for (k, s) in steps.iter().enumerate() {
             let at = |e: SimError| {

@@ -30,6 +30,7 @@
 //! enter the equations through their end force on the platform and its stiffness
 //! (see `docs/simulator.md` for the limits of this model).
 
+use crate::bounded;
 use crate::catenary::Catenary;
 use crate::error::StaticsError;
 use crate::kinematics::{CableEval, GRAVITY, RotationDerivatives, eval_cable, gravity_terms};
@@ -200,7 +201,8 @@ fn raise_damping(
     active: &[bool],
 ) -> Result<f64, StaticsError> {
     let mu = if mu == 0.0 { 1e-6 * weight } else { mu * 10.0 };
-    if mu > 1e6 * weight {
+    // Negated so that a NaN or infinite weight ends the damping loop too.
+    if !(mu > 0.0 && mu <= 1e6 * weight && mu.is_finite()) {
         return Err(StaticsError::NoEquilibrium {
             iterations,
             force_residual: asm.force_res,
@@ -724,7 +726,8 @@ fn primal_newton(
                 Some(c) => break c,
                 None => {
                     mu = if mu == 0.0 { 1e-10 * scale } else { mu * 10.0 };
-                    if mu > 1e8 * scale {
+                    // Negated so that a NaN or infinite scale ends the loop too.
+                    if !(mu > 0.0 && mu <= 1e8 * scale && mu.is_finite()) {
                         return Err(fail(iterations, &p));
                     }
                 }
@@ -775,7 +778,7 @@ fn primal_newton(
             }
             None => {
                 mu = if mu == 0.0 { 1e-6 * scale } else { mu * 10.0 };
-                if mu > 1e8 * scale {
+                if !(mu > 0.0 && mu <= 1e8 * scale && mu.is_finite()) {
                     return Err(fail(iterations, &p));
                 }
             }
@@ -783,7 +786,7 @@ fn primal_newton(
     }
     // Stability: the unmodified energy Hessian must be positive definite.
     if p.hessian.cholesky().is_none() {
-        let min = p.hessian.symmetric_eigenvalues().min();
+        let min = bounded::min_symmetric_eigenvalue(p.hessian);
         return Err(StaticsError::Unstable { pivot: min });
     }
     let n = m.cable_count();
@@ -833,8 +836,12 @@ fn check_stability(
         DMatrix::from_iterator(6, 6, s.iter().copied())
     } else {
         let jt = DMatrix::from_fn(6, rigid_rows.len(), |r, c| rigid_rows[c][r]);
-        let svd = jt.clone().svd(true, false);
-        let u = svd.u.expect("u requested");
+        let svd = bounded::svd(jt.clone(), true, false, "the stability check's cable Jacobian")?;
+        let Some(u) = svd.u else {
+            return Err(StaticsError::NonFinite {
+                what: "the stability check's cable Jacobian".into(),
+            });
+        };
         let smax = svd.singular_values.max();
         let rank = svd
             .singular_values
@@ -854,7 +861,7 @@ fn check_stability(
     };
     let sym = (&reduced + reduced.transpose()) * 0.5;
     if sym.clone().cholesky().is_none() {
-        let min = sym.symmetric_eigenvalues().min();
+        let min = bounded::min_symmetric_eigenvalue_dyn(sym);
         return Err(StaticsError::Unstable { pivot: min });
     }
     Ok(())
@@ -1014,7 +1021,7 @@ pub fn tension_distribution(
             free.iter()
                 .map(|&i| target.unwrap_or(0.5 * (limits[i].0 + limits[i].1))),
         );
-        let svd = af.clone().svd(true, true);
+        let svd = bounded::svd(af.clone(), true, true, "the tension distribution's structure matrix")?;
         let resid = rhs - &af * &tm;
         let corr = svd
             .solve(&resid, 1e-12)
@@ -1101,10 +1108,13 @@ pub fn inverse_geometrico_static(
     let mut x = *target;
     // Initial tensions: least squares of the balance at the guess.
     let (a, gg, _) = structure(m, &x)?;
-    let mut tau: DVector<f64> = a
-        .clone()
-        .svd(true, true)
-        .solve(&(-gg), 1e-12)
+    let mut tau: DVector<f64> = bounded::svd(
+        a.clone(),
+        true,
+        true,
+        "the inverse geometrico-static model's structure matrix",
+    )?
+    .solve(&(-gg), 1e-12)
         .map_err(|e| StaticsError::Invalid(e.to_string()))?;
     let mut iterations = 0;
     loop {

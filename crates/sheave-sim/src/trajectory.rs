@@ -15,9 +15,10 @@
 
 use crate::error::SimError;
 use crate::error::StaticsError;
+use crate::simulator::{MEMORY_LIMIT, bytes_per_sample, check_memory};
 use crate::statics::{Machine, inverse_geometrico_static};
 use serde::{Deserialize, Serialize};
-use sheave_model::description::line_column;
+use sheave_effects::scenario::toml_location;
 use sheave_model::{PoseVector, Robot};
 use std::path::{Path, PathBuf};
 
@@ -215,13 +216,10 @@ impl TrajectorySource {
             )
         })?;
         let trajectory: Trajectory = toml::from_str(&text).map_err(|e| {
-            let (line, col) = e
-                .span()
-                .map(|s| line_column(&text, s.start))
-                .unwrap_or((0, 0));
+            let msg = e.message().trim().replace('\n', " ");
             SimError::new(
-                format!("{file}:{line}:{col}"),
-                e.message().trim().replace('\n', " "),
+                toml_location(&file, &text, &e),
+                msg,
                 "correct the trajectory at that place (types: scan, grid, csv; docs/simulator.md)",
             )
         })?;
@@ -260,6 +258,7 @@ impl TrajectorySource {
         let finite = x
             .iter()
             .chain(y)
+            .chain(orientation)
             .chain([z, settle, record, sample_period, settle_step])
             .all(|v| v.is_finite());
         if !finite
@@ -271,7 +270,7 @@ impl TrajectorySource {
             || *record < 0.0
         {
             return Err(bad(
-                "a grid needs non-empty finite `x` and `y`, and non-negative `settle`, `record` and positive `sample_period`, `settle_step`".into(),
+                "a grid needs non-empty finite `x` and `y`, a finite `z` and `orientation`, non-negative `settle`, `record` and positive `sample_period`, `settle_step`".into(),
                 "see models/trajectories/ipanema3-grid.toml",
             ));
         }
@@ -332,6 +331,12 @@ impl TrajectorySource {
                         "give m/s and s, e.g. speed = 0.01, sample_period = 0.1",
                     ));
                 }
+                if *samples == 0 {
+                    return Err(bad(
+                        "`samples` = 0: the scan would write an empty dataset".into(),
+                        "give the number of samples to record, e.g. samples = 1000",
+                    ));
+                }
                 if *samples > MAX_STEPS {
                     return Err(bad(
                         format!(
@@ -340,13 +345,20 @@ impl TrajectorySource {
                         "split the scan into several files, or lower `samples`",
                     ));
                 }
+                let n = limit.map_or(*samples, |l| l.min(*samples));
+                check_memory(robot, n, n).map_err(|m| {
+                    bad(m, "lower `samples` (or --samples), or split the scan into several files")
+                })?;
                 let pts: Vec<PoseVector> = if !waypoints.is_empty() {
                     waypoints
                         .iter()
                         .map(|w| PoseVector::from_row_slice(w))
                         .collect()
                 } else if let Some(r) = raster {
-                    raster_points(r, robot).map_err(|m| bad(m, "fix the [raster] table"))?
+                    raster_points(r, robot).map_err(|m| match m.split_once("; ") {
+                        Some((what, fix)) => bad(what.to_string(), fix),
+                        None => bad(m, "fix the [raster] table"),
+                    })?
                 } else {
                     return Err(bad(
                         "a scan needs `waypoints` or a `[raster]`".into(),
@@ -359,7 +371,22 @@ impl TrajectorySource {
                         "list [x, y, z, roll, pitch, yaw] waypoints",
                     ));
                 }
-                let n = limit.map_or(*samples, |l| l.min(*samples));
+                let path: f64 = pts.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+                let ds = speed * sample_period;
+                if !(path > 0.0 && path.is_finite()) {
+                    return Err(bad(
+                        format!("the scan's path has length {path} m: its waypoints coincide"),
+                        "give at least two different waypoints",
+                    ));
+                }
+                if !(ds <= path) {
+                    return Err(bad(
+                        format!(
+                            "one sample advances `speed` x `sample_period` = {ds:.3e} m, more than the whole path ({path:.3e} m)"
+                        ),
+                        "lower `speed` or `sample_period` so that a sample advances less than the path's length",
+                    ));
+                }
                 Ok(scan_steps(&pts, *speed, *sample_period, n))
             }
             Trajectory::Grid {
@@ -370,6 +397,13 @@ impl TrajectorySource {
                 ..
             } => {
                 let poses = self.grid_poses()?;
+                let per_pose_settle = (settle / settle_step).ceil() as usize;
+                let per_pose_record = ((record / sample_period).round() as usize).max(1);
+                let recorded = limit.map_or(poses.len() * per_pose_record, |l| {
+                    l.min(poses.len() * per_pose_record)
+                });
+                check_memory(robot, poses.len() * per_pose_settle + recorded, recorded)
+                    .map_err(|m| bad(m, "record fewer samples (--samples), or split the grid"))?;
                 let mut steps = Vec::new();
                 let mut t = 0.0;
                 let mut recorded = 0usize;
@@ -411,7 +445,7 @@ impl TrajectorySource {
                 ..
             } => {
                 let p = self.path.parent().unwrap_or(Path::new(".")).join(csv_file);
-                read_csv_poses(&p, *sample_period, limit)
+                read_csv_poses(&p, *sample_period, limit, robot)
             }
         }
     }
@@ -431,6 +465,30 @@ fn raster_points(r: &Raster, robot: &Robot) -> Result<Vec<PoseVector>, String> {
     if vals.iter().any(|v| !v.is_finite()) {
         return Err("raster bounds must be finite".into());
     }
+    // Bound the work and memory before expanding (the counts in f64: `lines` may be
+    // near usize::MAX).
+    let lines = r.lines as f64 * r.z.len() as f64 * r.yaw.len() as f64;
+    if r.balance_yaw {
+        if !(r.balance_step > 0.0 && r.balance_step.is_finite() && r.min_tension.is_finite()) {
+            return Err(
+                "`balance_step` must be a positive length (m) and `min_tension` a finite tension (N)"
+                    .into(),
+            );
+        }
+        let per_line = ((r.x[1] - r.x[0]).abs() / r.balance_step).ceil().max(1.0) + 1.0;
+        let points = lines * per_line;
+        if points > MAX_BALANCE_POINTS as f64 {
+            return Err(format!(
+                "the raster asks for {points:.3e} balanced-yaw points ({lines} lines of {per_line} points, each point a golden-section search of about 110 statics solves), more than the limit of {MAX_BALANCE_POINTS}; lengthen `balance_step` to at least {:.3e} m or use fewer `lines`",
+                (r.x[1] - r.x[0]).abs() / (MAX_BALANCE_POINTS as f64 / lines - 1.0).max(1.0)
+            ));
+        }
+    } else if 2.0 * lines > MAX_WAYPOINTS as f64 {
+        return Err(format!(
+            "the raster has {lines:.3e} lines ({:.3e} waypoints), more than the limit of {MAX_WAYPOINTS} waypoints; use fewer `lines`, heights or yaws",
+            2.0 * lines
+        ));
+    }
     let mut pts = Vec::new();
     let mut forward = true;
     for &yaw in &r.yaw {
@@ -446,9 +504,6 @@ fn raster_points(r: &Raster, robot: &Robot) -> Result<Vec<PoseVector>, String> {
                     (r.x[1], r.x[0])
                 };
                 if r.balance_yaw {
-                    if !(r.balance_step > 0.0 && r.balance_step.is_finite()) {
-                        return Err("`balance_step` must be a positive length (m)".into());
-                    }
                     let nseg = ((b - a).abs() / r.balance_step).ceil().max(1.0) as usize;
                     for s in 0..=nseg {
                         let xv = a + (b - a) * s as f64 / nseg as f64;
@@ -468,12 +523,28 @@ fn raster_points(r: &Raster, robot: &Robot) -> Result<Vec<PoseVector>, String> {
     Ok(pts)
 }
 
+/// The most waypoints a `[raster]` may generate. Assumed: a million, far above any
+/// workspace scan (the shipped IRMA4U scan has 1,395).
+pub const MAX_WAYPOINTS: usize = 1_000_000;
+
+/// The most balanced-yaw points a `[raster]` with `balance_yaw` may ask for: each is a
+/// golden-section search of about 110 inverse statics solves. Assumed: 20,000, about
+/// 14 times the shipped IRMA4U scan's 1,395 points.
+pub const MAX_BALANCE_POINTS: usize = 20_000;
+
+/// The largest pose CSV a `csv` trajectory may name (bytes). Assumed: 1 GiB, about 15
+/// million rows of seven numbers.
+pub const MAX_CSV_BYTES: u64 = 1 << 30;
+
 /// The most steps one expanded trajectory may hold (about 10 GB of steps): a file
 /// asking for more is refused rather than exhausting memory.
 pub const MAX_STEPS: usize = 100_000_000;
 
 /// Samples a polyline at constant speed, ping-ponging until `n` samples exist. Each
-/// linear segment (and each traversal direction) gets its own id.
+/// linear segment (and each traversal direction) gets its own id. Every inner
+/// iteration writes a step, and a pass over the path that writes none ends the
+/// expansion (the caller refuses a path shorter than one step), so the work is
+/// bounded by `n` steps.
 fn scan_steps(pts: &[PoseVector], speed: f64, period: f64, n: usize) -> Vec<Step> {
     let ds = speed * period;
     let mut steps = Vec::with_capacity(n);
@@ -481,6 +552,7 @@ fn scan_steps(pts: &[PoseVector], speed: f64, period: f64, n: usize) -> Vec<Step
     let mut seg_base = 0i64;
     let mut carry = 0.0; // distance already travelled into the current segment
     'outer: loop {
+        let before = steps.len();
         for s in 0..order.len() - 1 {
             let (a, b) = (order[s], order[s + 1]);
             // Path length: translation, with rotations counted at 1 m per rad (assumed).
@@ -506,7 +578,7 @@ fn scan_steps(pts: &[PoseVector], speed: f64, period: f64, n: usize) -> Vec<Step
         }
         seg_base += order.len() as i64 - 1;
         order.reverse();
-        if steps.len() >= n {
+        if steps.len() >= n || steps.len() == before {
             break;
         }
     }
@@ -517,8 +589,36 @@ fn read_csv_poses(
     path: &Path,
     period: Option<f64>,
     limit: Option<usize>,
+    robot: &Robot,
 ) -> Result<Vec<Step>, SimError> {
     let file = path.display().to_string();
+    // Only a regular file of bounded size: a device (/dev/zero) or a FIFO would feed the
+    // reader without end.
+    let meta = std::fs::metadata(path).map_err(|e| {
+        SimError::new(
+            &file,
+            format!("cannot read the pose CSV: {e}"),
+            "check the `file` key of the trajectory (relative to the trajectory file)",
+        )
+    })?;
+    if !meta.is_file() {
+        return Err(SimError::new(
+            &file,
+            "the pose CSV is not a regular file (a device, FIFO or directory)",
+            "point the `file` key at a CSV file",
+        ));
+    }
+    if meta.len() > MAX_CSV_BYTES {
+        return Err(SimError::new(
+            &file,
+            format!(
+                "the pose CSV has {} bytes, more than the limit of {MAX_CSV_BYTES}",
+                meta.len()
+            ),
+            "split the trajectory into several files",
+        ));
+    }
+    let max_rows = MEMORY_LIMIT / bytes_per_sample(robot);
     let mut rd = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)
         .from_path(path)
@@ -566,6 +666,15 @@ fn read_csv_poses(
         let row = r + 2;
         if limit.is_some_and(|l| steps.len() >= l) {
             break;
+        }
+        if steps.len() >= max_rows {
+            return Err(SimError::new(
+                format!("{file}: row {row}"),
+                check_memory(robot, row, row)
+                    .err()
+                    .unwrap_or_else(|| format!("more than {max_rows} rows would not fit in the memory limit of {:.1} GB", MEMORY_LIMIT as f64 / 1e9)),
+                "split the trajectory into several files, or pass --samples",
+            ));
         }
         let rec = rec.map_err(|e| {
             SimError::new(
@@ -622,6 +731,13 @@ fn read_csv_poses(
             segment,
             record: true,
         });
+    }
+    if steps.is_empty() {
+        return Err(SimError::new(
+            &file,
+            "the pose CSV has a header but no pose row: the run would write an empty dataset",
+            "add rows of x, y, z, roll, pitch, yaw (m, rad) below the header",
+        ));
     }
     Ok(steps)
 }
