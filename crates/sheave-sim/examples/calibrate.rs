@@ -1,4 +1,4 @@
-//! Measures the calibrated magnitudes of `docs/simulator.md`, section 5 ("Calibration"),
+//! Measures the calibrated magnitudes of `docs/simulator.md`, section 7 ("Calibration"),
 //! and times the IRMA4U scan.
 //!
 //! Run from the workspace root: `cargo run --release -p sheave-sim --example calibrate`.
