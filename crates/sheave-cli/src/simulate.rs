@@ -73,9 +73,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     // The scenario's effects against the robot first: their errors carry the
     // scenario file's line and column.
-    scenario
-        .perturbations(&robot)
-        .map_err(|e| e.to_string())?;
+    scenario.perturbations(&robot).map_err(|e| e.to_string())?;
     // Then homing: its errors name the scenario file when they are about the
     // scenario, else the robot file (the machine the robot file describes).
     let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| {

@@ -92,7 +92,8 @@ fn sim_fails(robot: &Path, scenario: &Path, trajectory: &Path, out: &Path) -> St
     e
 }
 
-const ELASTIC: &str = "[[effect]]\ntype = \"elasticity\"\nstiffness = [1.0e5, 1.0e5, 1.0e5, 1.0e5]\n";
+const ELASTIC: &str =
+    "[[effect]]\ntype = \"elasticity\"\nstiffness = [1.0e5, 1.0e5, 1.0e5, 1.0e5]\n";
 
 #[test]
 fn flipped_platform_is_refused_unless_allowed() {
@@ -108,7 +109,10 @@ fn flipped_platform_is_refused_unless_allowed() {
     let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &out);
     assert!(e.contains("5 off branch (first: sample 1, t = 0 s"), "{e}");
     assert!(e.contains("roll 3.14"), "{e}");
-    assert!(e.contains("--allow-unphysical") && e.contains("irma4u-csv.toml"), "{e}");
+    assert!(
+        e.contains("--allow-unphysical") && e.contains("irma4u-csv.toml"),
+        "{e}"
+    );
 
     let mut a = sim_args(&repo(IRMA), &sc, &repo(CSV5), &out);
     a.push("--allow-unphysical".into());
@@ -116,7 +120,12 @@ fn flipped_platform_is_refused_unless_allowed() {
         &a.iter().map(String::as_str).collect::<Vec<_>>(),
         Duration::from_secs(300),
     );
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("5 off branch"), "{stdout}");
     assert!(String::from_utf8_lossy(&o.stderr).contains("warning"));
@@ -189,7 +198,10 @@ fn a_clean_run_prints_its_summary_and_what_it_wrote() {
 }
 
 fn scan(name: &str, body: &str) -> PathBuf {
-    tmp(name, &format!("type = \"scan\"\nsample_period = 0.1\n{body}"))
+    tmp(
+        name,
+        &format!("type = \"scan\"\nsample_period = 0.1\n{body}"),
+    )
 }
 
 #[test]
@@ -199,7 +211,10 @@ fn scan_expansions_that_would_never_end_are_refused() {
         "speed = 0.01\nsamples = 10\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.0, 0.0, 0.6, 0, 0, 0]]\n",
     );
     let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &same, &dir().join("same.csv"));
-    assert!(e.contains("same-waypoints.toml: ") && e.contains("coincide"), "{e}");
+    assert!(
+        e.contains("same-waypoints.toml: ") && e.contains("coincide"),
+        "{e}"
+    );
 
     let fast = scan(
         "fast.toml",
@@ -213,15 +228,29 @@ fn scan_expansions_that_would_never_end_are_refused() {
         "speed = 0.01\nsamples = 10\n[raster]\nx = [-0.75, 0.75]\ny = [-0.75, 0.75]\nz = [0.6]\nlines = 15\nbalance_yaw = true\nbalance_step = 1e-7\n",
     );
     let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &fine, &dir().join("fine.csv"));
-    assert!(e.contains("balanced-yaw points") && e.contains("limit of 20000"), "{e}");
-    assert!(e.contains("fix: lengthen `balance_step` to at least"), "{e}");
+    assert!(
+        e.contains("balanced-yaw points") && e.contains("limit of 20000"),
+        "{e}"
+    );
+    assert!(
+        e.contains("fix: lengthen `balance_step` to at least"),
+        "{e}"
+    );
 }
 
 #[test]
 fn huge_magnitudes_in_the_robot_do_not_hang_the_statics() {
     let text = std::fs::read_to_string(repo(IRMA)).unwrap();
-    let robot = tmp("huge-radius.toml", &text.replacen("r = 0.030 }", "r = 1e308 }", 1));
-    let e = sim_fails(&robot, &repo(NOMINAL), &repo(CSV5), &dir().join("radius.csv"));
+    let robot = tmp(
+        "huge-radius.toml",
+        &text.replacen("r = 0.030 }", "r = 1e308 }", 1),
+    );
+    let e = sim_fails(
+        &robot,
+        &repo(NOMINAL),
+        &repo(CSV5),
+        &dir().join("radius.csv"),
+    );
     assert!(e.contains("huge-radius.toml"), "{e}");
 
     let heavy = tmp(
@@ -230,7 +259,10 @@ fn huge_magnitudes_in_the_robot_do_not_hang_the_statics() {
     );
     let e = sim_fails(&heavy, &repo(NOMINAL), &repo(CSV5), &dir().join("mass.csv"));
     assert!(e.contains("huge-mass.toml"), "{e}");
-    assert!(!e.contains("keep the commanded poses inside the frame"), "{e}");
+    assert!(
+        !e.contains("keep the commanded poses inside the frame"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -240,13 +272,21 @@ fn runs_that_would_not_fit_in_memory_are_refused_with_the_figure() {
         "speed = 0.01\nsamples = 100000000\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.01, 0.0, 0.6, 0, 0, 0]]\n",
     );
     let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &many, &dir().join("many.csv"));
-    assert!(e.contains("GB for 100000000 samples") && e.contains("the limit is"), "{e}");
+    assert!(
+        e.contains("GB for 100000000 samples") && e.contains("the limit is"),
+        "{e}"
+    );
 
     let lines = scan(
         "lines.toml",
         "speed = 0.01\nsamples = 10\n[raster]\nx = [-0.1, 0.1]\ny = [-0.1, 0.1]\nz = [0.6]\nlines = 1000000000\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &lines, &dir().join("lines.csv"));
+    let e = sim_fails(
+        &repo(IRMA),
+        &repo(NOMINAL),
+        &lines,
+        &dir().join("lines.csv"),
+    );
     assert!(e.contains("limit of 1000000 waypoints"), "{e}");
 
     let zero = tmp(
@@ -254,7 +294,10 @@ fn runs_that_would_not_fit_in_memory_are_refused_with_the_figure() {
         "type = \"csv\"\nfile = \"/dev/zero\"\nsample_period = 0.1\n",
     );
     let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &zero, &dir().join("zero.csv"));
-    assert!(e.contains("/dev/zero: ") && e.contains("not a regular file"), "{e}");
+    assert!(
+        e.contains("/dev/zero: ") && e.contains("not a regular file"),
+        "{e}"
+    );
 }
 
 fn effect(name: &str, body: &str) -> PathBuf {
@@ -265,7 +308,10 @@ fn effect(name: &str, body: &str) -> PathBuf {
 fn absurd_effect_magnitudes_are_refused_with_the_plausible_range() {
     let four = |v: &str| format!("[{v}, {v}, {v}, {v}]");
     let cases = [
-        ("ahrs.toml", "type = \"ahrs_noise\"\nstd = [1e308, 1e308, 1e308]\n".to_string()),
+        (
+            "ahrs.toml",
+            "type = \"ahrs_noise\"\nstd = [1e308, 1e308, 1e308]\n".to_string(),
+        ),
         (
             "tracker.toml",
             "type = \"tracker_noise\"\nposition_std = 1e308\nrotation_std = 0.0\n".to_string(),
@@ -274,7 +320,10 @@ fn absurd_effect_magnitudes_are_refused_with_the_plausible_range() {
             "load-cell.toml",
             format!("type = \"load_cell_noise\"\nstd = {}\n", four("1e308")),
         ),
-        ("yaw.toml", "type = \"yaw_drift\"\nrate = 1e308\n".to_string()),
+        (
+            "yaw.toml",
+            "type = \"yaw_drift\"\nrate = 1e308\n".to_string(),
+        ),
         (
             "poly.toml",
             format!(
@@ -288,7 +337,10 @@ fn absurd_effect_magnitudes_are_refused_with_the_plausible_range() {
         let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &dir().join("absurd.csv"));
         assert!(e.contains(&format!("{name}:2:1: effect `")), "{e}");
         assert!(e.contains("plausible range"), "{e}");
-        assert!(!e.contains("00000000000000000000"), "numbers in short form: {e}");
+        assert!(
+            !e.contains("00000000000000000000"),
+            "numbers in short form: {e}"
+        );
     }
 }
 
@@ -302,9 +354,15 @@ fn empty_runs_and_nan_grids_are_errors() {
     assert!(e.contains("`samples` = 0"), "{e}");
 
     tmp("header-only.csv", "t,x,y,z,roll,pitch,yaw\n");
-    let header = tmp("header-only.toml", "type = \"csv\"\nfile = \"header-only.csv\"\n");
+    let header = tmp(
+        "header-only.toml",
+        "type = \"csv\"\nfile = \"header-only.csv\"\n",
+    );
     let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &header, &dir().join("h.csv"));
-    assert!(e.contains("header-only.csv: ") && e.contains("no pose row"), "{e}");
+    assert!(
+        e.contains("header-only.csv: ") && e.contains("no pose row"),
+        "{e}"
+    );
 
     let grid = tmp(
         "nan-grid.toml",
@@ -316,7 +374,10 @@ fn empty_runs_and_nan_grids_are_errors() {
         &grid,
         &dir().join("g.csv"),
     );
-    assert!(e.contains("nan-grid.toml: ") && e.contains("`orientation`"), "{e}");
+    assert!(
+        e.contains("nan-grid.toml: ") && e.contains("`orientation`"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -326,14 +387,41 @@ fn errors_name_their_file_and_never_a_fake_position() {
         "speed = 0.01\nsamples = 10\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.01, 0.0, 0.6, 0, 0, 0]]\nbogus = 1\n",
     );
     let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &tr, &dir().join("u.csv"));
-    assert!(e.contains("unknown-key.toml:6:1: unknown field `bogus`"), "{e}");
+    assert!(
+        e.contains("unknown-key.toml:6:1: unknown field `bogus`"),
+        "{e}"
+    );
     assert!(!e.contains(":0:0"), "{e}");
 
     let missing = tmp("missing-key.toml", "type = \"scan\"\nspeed = 0.01\n");
     let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &missing, &dir().join("m.csv"));
-    assert!(e.contains("missing-key.toml: ") && !e.contains(":0:0"), "{e}");
+    assert!(
+        e.contains("missing-key.toml: ") && !e.contains(":0:0"),
+        "{e}"
+    );
 
-    let sc = tmp("bad-homing.toml", "name = \"x\"\n[homing]\ntension_target = -1.0\n");
+    // A home outside the static workspace: the hint is about `home`, not the commands.
+    let text = std::fs::read_to_string(repo(IRMA)).unwrap();
+    let robot = tmp(
+        "yawed-home.toml",
+        &text.replacen(
+            "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0]",
+            "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.05]",
+            1,
+        ),
+    );
+    let e = sim_fails(&robot, &repo(NOMINAL), &repo(CSV5), &dir().join("home.csv"));
+    assert!(e.contains("yawed-home.toml: homing of `irma4u`"), "{e}");
+    assert!(
+        e.contains("choose a `home` inside the static workspace"),
+        "{e}"
+    );
+    assert!(!e.contains("move the commanded pose"), "{e}");
+
+    let sc = tmp(
+        "bad-homing.toml",
+        "name = \"x\"\n[homing]\ntension_target = -1.0\n",
+    );
     let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &dir().join("b.csv"));
     assert!(e.contains("bad-homing.toml (scenario `x`): "), "{e}");
 }

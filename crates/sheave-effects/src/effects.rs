@@ -129,7 +129,9 @@ fn envelope_within(
             if !(v.is_finite() && v <= max) {
                 return Err(format!(
                     "`{key}[{k}]` reaches {} {unit} at a tension of {tau} N (cable {} limits up to {} N), outside the plausible range 0..{max} {unit}; give coefficients that keep the envelope within it",
-                    show(v), c.index, c.tension_max
+                    show(v),
+                    c.index,
+                    c.tension_max
                 ));
             }
         }

@@ -54,3 +54,25 @@ pub fn min_symmetric_eigenvalue_dyn(m: DMatrix<f64>) -> f64 {
     SymmetricEigen::try_new(m, f64::EPSILON, MAX_DECOMPOSITION_ITERATIONS)
         .map_or(f64::NAN, |e| e.eigenvalues.min())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_matrices_are_refused_not_decomposed() {
+        let mut m = DMatrix::<f64>::identity(6, 4);
+        assert!(svd(m.clone(), true, true, "m").is_ok());
+        m[(0, 0)] = f64::INFINITY;
+        assert!(matches!(
+            svd(m.clone(), true, true, "m"),
+            Err(StaticsError::NonFinite { .. })
+        ));
+        m[(0, 0)] = f64::NAN;
+        assert!(svd(m, true, true, "m").is_err());
+        let mut h = nalgebra::Matrix6::<f64>::identity();
+        assert_eq!(min_symmetric_eigenvalue(h), 1.0);
+        h[(2, 3)] = f64::NAN;
+        assert!(min_symmetric_eigenvalue(h).is_nan());
+    }
+}

@@ -243,3 +243,44 @@ impl Truth<'_> {
         toml::to_string(self).map_err(|e| format!("cannot serialise the truth file: {e}"))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_values_are_refused_with_row_and_column() {
+        let robot = Robot::load(format!(
+            "{}/../../robots/irma4u.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let mut ds = Dataset::new(&robot);
+        let n = robot.cable_count();
+        let row = |t: f64| Sample {
+            t,
+            lengths: vec![Some(1.0); n],
+            swivels: vec![Some(0.1); n],
+            tensions: vec![Some(50.0); n],
+            lasers: vec![None; n],
+            ahrs: Some([0.0; 3]),
+            truth: Some([0.0; 6]),
+            command: Some([0.0; 6]),
+            payload: 0.0,
+            segment: 0,
+        };
+        ds.rows.push(row(0.0));
+        ds.rows.push(row(0.1));
+        let mut buf = Vec::new();
+        ds.write_csv(&mut buf).unwrap();
+        ds.rows[1].tensions[2] = Some(f64::NAN);
+        assert_eq!(
+            ds.first_non_finite().map(|f| (f.0, f.1.to_string())),
+            Some((2, "tau_3".to_string()))
+        );
+        let mut buf = Vec::new();
+        let e = ds.write_csv(&mut buf).unwrap_err().to_string();
+        assert!(e.starts_with("row 2 (line 3), column `tau_3`"), "{e}");
+        assert!(buf.is_empty(), "nothing written");
+    }
+}

@@ -168,6 +168,29 @@ impl SimError {
     }
 }
 
+impl SimError {
+    /// Wraps a statics failure of the homing at the robot's `home` pose: moving a
+    /// commanded pose cannot help there, so the hint names the robot file's `home`
+    /// (or its magnitudes, when they are beyond double precision).
+    pub fn homing(location: impl Into<String>, e: &StaticsError) -> Self {
+        let base = SimError::statics(location, e);
+        let hint = match e {
+            StaticsError::Geometry(GeometryError::NonFinite { .. })
+            | StaticsError::NonFinite { .. }
+            | StaticsError::NotConverged { .. } => base.hint,
+            StaticsError::Geometry(_)
+            | StaticsError::NoEquilibrium { .. }
+            | StaticsError::Unstable { .. }
+            | StaticsError::OutsideWorkspace { .. }
+            | StaticsError::NoTensionDistribution { .. } => {
+                "the platform is homed at the robot file's `home`: choose a `home` inside the static workspace (every cable taut within its limits), or check the robot's mass and tension limits".into()
+            }
+            _ => base.hint,
+        };
+        SimError { hint, ..base }
+    }
+}
+
 impl fmt::Display for SimError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}: {}", self.location, self.message)?;

@@ -22,9 +22,9 @@ pub use sheave_effects::{catenary, effects, envelope, scenario};
 
 pub use dataset::{Dataset, HomingTruth, Sample, Truth};
 pub use error::{SimError, StaticsError};
+pub use sanity::{SanityLimits, SanityReport};
 pub use scenario::Scenario;
 pub use sheave_effects::{ChannelGroup, Effect, Envelope, Perturbations, Signal};
-pub use sanity::{SanityLimits, SanityReport};
 pub use simulator::{Simulator, TrueState};
 pub use statics::{CableLaw, Equilibrium, Machine, StaticsOptions};
 pub use trajectory::{Step, Trajectory, TrajectorySource};

@@ -27,12 +27,13 @@ pub struct SanityLimits {
     /// platform by about pi.
     pub branch_angle: f64,
     /// A platform farther than this from the commanded position (m) has drifted.
-    /// Assumed: 0.1 m, five times the largest deviation a shipped scenario produces
-    /// (the DCLM payload on IPAnema 3, a few centimetres).
+    /// Assumed: 0.1 m, six times the largest deviation a shipped scenario produces
+    /// (1.6 cm: the 73 kg payload on IPAnema 3 under plain IK).
     pub drift_position: f64,
     /// A platform whose orientation differs from the command by more than this angle
     /// (rad), but less than [`SanityLimits::branch_angle`], has drifted. Assumed:
-    /// 0.2 rad (11 degrees), several times what the shipped scenarios produce.
+    /// 0.2 rad (11 degrees), ten times the largest deviation a shipped scenario
+    /// produces (0.019 rad: every effect on, along the IRMA4U scan).
     pub drift_angle: f64,
 }
 
@@ -137,20 +138,22 @@ impl SanityReport {
         let low = tensions
             .iter()
             .zip(limits)
-            .filter(|(t, l)| !(**t >= l.1))
+            .filter(|(t, l)| t.is_nan() || **t < l.1)
             .min_by(|a, b| (a.0 - a.1.1).total_cmp(&(b.0 - b.1.1)));
         if let Some((t, &(c, lo, _))) = low {
-            self.slack
-                .record(k, time, || format!("cable {c} at {t:.3} N < tension_min {lo} N"));
+            self.slack.record(k, time, || {
+                format!("cable {c} at {t:.3} N < tension_min {lo} N")
+            });
         }
         let high = tensions
             .iter()
             .zip(limits)
-            .filter(|(t, l)| !(**t <= l.2))
+            .filter(|(t, l)| t.is_nan() || **t > l.2)
             .max_by(|a, b| (a.0 - a.1.2).total_cmp(&(b.0 - b.1.2)));
         if let Some((t, &(c, _, hi))) = high {
-            self.overloaded
-                .record(k, time, || format!("cable {c} at {t:.1} N > tension_max {hi} N"));
+            self.overloaded.record(k, time, || {
+                format!("cable {c} at {t:.1} N > tension_max {hi} N")
+            });
         }
         let Some(cmd) = command else {
             return;
@@ -159,14 +162,14 @@ impl SanityReport {
         let angle = rotation_angle(&ft.rotation, &fc.rotation);
         let dist = (ft.position - fc.position).norm();
         let lim = self.limits;
-        if !(angle <= lim.branch_angle) {
+        if angle.is_nan() || angle > lim.branch_angle {
             self.off_branch.record(k, time, || {
                 format!(
                     "orientation {angle:.3} rad from the command (roll {:.3}, pitch {:.3}, yaw {:.3} rad; position {dist:.3} m off)",
                     pose[3], pose[4], pose[5]
                 )
             });
-        } else if !(dist <= lim.drift_position && angle <= lim.drift_angle) {
+        } else if dist.is_nan() || dist > lim.drift_position || angle > lim.drift_angle {
             self.drifted.record(k, time, || {
                 format!("{dist:.3} m and {angle:.3} rad from the command")
             });
@@ -202,5 +205,61 @@ impl SanityReport {
 impl fmt::Display for SanityReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.write_str(&self.summary())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const LIMITS: [(usize, f64, f64); 2] = [(1, 5.0, 500.0), (2, 5.0, 500.0)];
+
+    #[test]
+    fn counts_each_kind_and_keeps_the_first() {
+        let mut r = SanityReport::new(SanityLimits::default());
+        let home = PoseVector::new(0.0, 0.0, 0.6, 0.0, 0.0, 0.0);
+        r.check(0.0, &[50.0, 60.0], &LIMITS, &home, Some(&home));
+        assert!(r.is_clean());
+        // Slack on cable 2, then on cable 1: the first is kept.
+        r.check(0.1, &[50.0, 2.0], &LIMITS, &home, Some(&home));
+        r.check(0.2, &[1.0, 60.0], &LIMITS, &home, Some(&home));
+        assert_eq!(r.slack.count, 2);
+        let f = r.slack.first.as_ref().unwrap();
+        assert_eq!((f.sample, f.time), (1, 0.1));
+        assert!(f.detail.starts_with("cable 2 at 2.000 N"), "{}", f.detail);
+        // Overloaded, NaN counts as out of range too.
+        r.check(0.3, &[5764.0, f64::NAN], &LIMITS, &home, Some(&home));
+        assert_eq!(r.overloaded.count, 1);
+        assert_eq!(r.slack.count, 3);
+        // Upside down: off branch, not drifted.
+        let flipped = PoseVector::new(0.0, 0.0, 0.36, 3.1, 0.0, 0.0);
+        r.check(0.4, &[50.0, 60.0], &LIMITS, &flipped, Some(&home));
+        assert_eq!((r.off_branch.count, r.drifted.count), (1, 0));
+        // 0.15 m away: drifted.
+        let away = PoseVector::new(0.15, 0.0, 0.6, 0.0, 0.0, 0.0);
+        r.check(0.5, &[50.0, 60.0], &LIMITS, &away, Some(&home));
+        assert_eq!(r.drifted.count, 1);
+        // No command: tensions only.
+        r.check(0.6, &[50.0, 60.0], &LIMITS, &away, None);
+        assert_eq!(r.drifted.count, 1);
+        assert_eq!(r.samples, 7);
+        let line = r.summary();
+        assert!(
+            line.starts_with("sanity: 3 slack (first: sample 2, t = 0.1 s"),
+            "{line}"
+        );
+        assert!(
+            line.contains("1 overloaded") && line.contains("1 off branch"),
+            "{line}"
+        );
+        assert!(!line.contains('\n'));
+    }
+
+    #[test]
+    fn rotation_angle_is_the_angle_between_orientations() {
+        let a = PoseFrame::new(&PoseVector::new(0.0, 0.0, 0.0, 0.0, 0.0, 0.3)).rotation;
+        let b = PoseFrame::new(&PoseVector::new(0.0, 0.0, 0.0, 0.0, 0.0, -0.2)).rotation;
+        assert!((rotation_angle(&a, &b) - 0.5).abs() < 1e-12);
+        assert_eq!(rotation_angle(&a, &a), 0.0);
     }
 }

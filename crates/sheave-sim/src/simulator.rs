@@ -234,25 +234,25 @@ impl Simulator {
         let n = robot.cable_count();
         // The controller's home and its nominal lengths.
         let (ctrl_home, l_home) = controller_pose(&nominal, robot, &home, None)
-            .map_err(|e| SimError::statics(&where_, &e))?;
+            .map_err(|e| SimError::homing(&where_, &e))?;
         // True pose and tensions at homing.
         let (true_home, tau_home) = match robot.class() {
             RobotClass::UnderActuated => {
                 let (pose, tau, _) =
                     inverse_geometrico_static(&homing_machine, &home, &robot.actuated)
-                        .map_err(|e| SimError::statics(&where_, &e))?;
+                        .map_err(|e| SimError::homing(&where_, &e))?;
                 (pose, tau)
             }
             _ => {
                 let tau = tension_distribution(&homing_machine, &home, target)
-                    .map_err(|e| SimError::statics(&where_, &e))?;
+                    .map_err(|e| SimError::homing(&where_, &e))?;
                 (home, tau)
             }
         };
         let l_true = homing_machine
             .robot
             .cable_lengths(&Pose::from_vector(&true_home))
-            .map_err(|e| SimError::statics(&where_, &StaticsError::Geometry(e)))?;
+            .map_err(|e| SimError::homing(&where_, &StaticsError::Geometry(e)))?;
         let l0_home: Vec<f64> = (0..n)
             .map(|k| l_true[k] / (1.0 + homing_machine.laws[k].strain(tau_home[k])))
             .collect();

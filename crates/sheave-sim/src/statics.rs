@@ -836,7 +836,12 @@ fn check_stability(
         DMatrix::from_iterator(6, 6, s.iter().copied())
     } else {
         let jt = DMatrix::from_fn(6, rigid_rows.len(), |r, c| rigid_rows[c][r]);
-        let svd = bounded::svd(jt.clone(), true, false, "the stability check's cable Jacobian")?;
+        let svd = bounded::svd(
+            jt.clone(),
+            true,
+            false,
+            "the stability check's cable Jacobian",
+        )?;
         let Some(u) = svd.u else {
             return Err(StaticsError::NonFinite {
                 what: "the stability check's cable Jacobian".into(),
@@ -1021,7 +1026,12 @@ pub fn tension_distribution(
             free.iter()
                 .map(|&i| target.unwrap_or(0.5 * (limits[i].0 + limits[i].1))),
         );
-        let svd = bounded::svd(af.clone(), true, true, "the tension distribution's structure matrix")?;
+        let svd = bounded::svd(
+            af.clone(),
+            true,
+            true,
+            "the tension distribution's structure matrix",
+        )?;
         let resid = rhs - &af * &tm;
         let corr = svd
             .solve(&resid, 1e-12)
@@ -1115,7 +1125,7 @@ pub fn inverse_geometrico_static(
         "the inverse geometrico-static model's structure matrix",
     )?
     .solve(&(-gg), 1e-12)
-        .map_err(|e| StaticsError::Invalid(e.to_string()))?;
+    .map_err(|e| StaticsError::Invalid(e.to_string()))?;
     let mut iterations = 0;
     loop {
         let rd = RotationDerivatives::new(&x);

@@ -347,7 +347,10 @@ impl TrajectorySource {
                 }
                 let n = limit.map_or(*samples, |l| l.min(*samples));
                 check_memory(robot, n, n).map_err(|m| {
-                    bad(m, "lower `samples` (or --samples), or split the scan into several files")
+                    bad(
+                        m,
+                        "lower `samples` (or --samples), or split the scan into several files",
+                    )
                 })?;
                 let pts: Vec<PoseVector> = if !waypoints.is_empty() {
                     waypoints
@@ -379,7 +382,7 @@ impl TrajectorySource {
                         "give at least two different waypoints",
                     ));
                 }
-                if !(ds <= path) {
+                if ds.is_nan() || ds > path {
                     return Err(bad(
                         format!(
                             "one sample advances `speed` x `sample_period` = {ds:.3e} m, more than the whole path ({path:.3e} m)"
@@ -670,9 +673,12 @@ fn read_csv_poses(
         if steps.len() >= max_rows {
             return Err(SimError::new(
                 format!("{file}: row {row}"),
-                check_memory(robot, row, row)
-                    .err()
-                    .unwrap_or_else(|| format!("more than {max_rows} rows would not fit in the memory limit of {:.1} GB", MEMORY_LIMIT as f64 / 1e9)),
+                check_memory(robot, row, row).err().unwrap_or_else(|| {
+                    format!(
+                        "more than {max_rows} rows would not fit in the memory limit of {:.1} GB",
+                        MEMORY_LIMIT as f64 / 1e9
+                    )
+                }),
                 "split the trajectory into several files, or pass --samples",
             ));
         }
@@ -759,6 +765,16 @@ mod tests {
         assert!((s[100].pose[0] - 0.1).abs() < 1e-9 && s[100].segment == 1);
         assert!((s[150].pose[0] - 0.05).abs() < 1e-9);
         assert!((s[249].t - 24.9).abs() < 1e-12);
+    }
+
+    #[test]
+    fn scan_expansion_ends_on_degenerate_paths() {
+        // Coinciding waypoints and a step longer than the path: the expansion ends
+        // (the loader refuses both before; this is the expansion's own bound).
+        let p = PoseVector::new(0.0, 0.0, 0.6, 0.0, 0.0, 0.0);
+        assert!(scan_steps(&[p, p], 0.01, 0.1, 10).len() <= 10);
+        let q = PoseVector::new(0.01, 0.0, 0.6, 0.0, 0.0, 0.0);
+        assert!(scan_steps(&[p, q], 1e300, 0.1, 10).len() <= 10);
     }
 
     #[test]

@@ -54,5 +54,9 @@ fn every_key_of_the_shipped_scenarios_and_trajectories_is_documented() {
     assert!(files > 30, "found {files} shipped files");
     missing.sort();
     missing.dedup();
-    assert!(missing.is_empty(), "undocumented keys:\n{}", missing.join("\n"));
+    assert!(
+        missing.is_empty(),
+        "undocumented keys:\n{}",
+        missing.join("\n")
+    );
 }
