@@ -4,8 +4,8 @@
 //! estimator. See `docs/simulator.md` for the models, equations, parameters and limits.
 #![deny(missing_docs)]
 // Numeric kernels index several parallel per-cable arrays in one loop; index loops are
-// clearer there than zipped iterators, and solver return tuples are local plumbing.
-#![allow(clippy::needless_range_loop, clippy::type_complexity)]
+// clearer there than zipped iterators.
+#![allow(clippy::needless_range_loop)]
 
 pub mod bounded;
 pub mod dataset;
@@ -26,5 +26,5 @@ pub use sanity::{SanityLimits, SanityReport};
 pub use scenario::Scenario;
 pub use sheave_effects::{ChannelGroup, Effect, Envelope, Perturbations, Signal};
 pub use simulator::{Simulator, TrueState};
-pub use statics::{CableLaw, Equilibrium, Machine, StaticsOptions};
+pub use statics::{CableLaw, Equilibrium, IgsmSolution, Machine, StaticsOptions};
 pub use trajectory::{Step, Trajectory, TrajectorySource};

@@ -28,8 +28,8 @@ use crate::error::{SimError, StaticsError};
 use crate::sanity::{SanityLimits, SanityReport};
 use crate::scenario::Scenario;
 use crate::statics::{
-    CableLaw, Equilibrium, Machine, StaticsOptions, forward_statics, inverse_geometrico_static,
-    tension_distribution,
+    CableLaw, Equilibrium, IgsmSolution, Machine, StaticsOptions, forward_statics,
+    inverse_geometrico_static, tension_distribution,
 };
 use crate::trajectory::Step;
 use nalgebra::{Matrix3, Vector3};
@@ -238,9 +238,12 @@ impl Simulator {
         // True pose and tensions at homing.
         let (true_home, tau_home) = match robot.class() {
             RobotClass::UnderActuated => {
-                let (pose, tau, _) =
-                    inverse_geometrico_static(&homing_machine, &home, &robot.actuated)
-                        .map_err(|e| SimError::homing(&where_, &e))?;
+                let IgsmSolution {
+                    pose,
+                    tensions: tau,
+                    ..
+                } = inverse_geometrico_static(&homing_machine, &home, &robot.actuated)
+                    .map_err(|e| SimError::homing(&where_, &e))?;
                 (pose, tau)
             }
             _ => {
@@ -780,7 +783,8 @@ fn controller_pose(
                 }
             }
         }
-        let (pose, _, lengths) = inverse_geometrico_static(nominal, &guess, &robot.actuated)?;
+        let IgsmSolution { pose, lengths, .. } =
+            inverse_geometrico_static(nominal, &guess, &robot.actuated)?;
         Ok((pose, lengths))
     } else {
         let lengths = robot.cable_lengths(&Pose::from_vector(target))?;

@@ -84,7 +84,7 @@ pub fn balanced_yaw(robot: &Robot, x: f64, y: f64, z: f64) -> (f64, f64) {
             &PoseVector::new(x, y, z, 0.0, 0.0, yaw),
             &robot.actuated,
         ) {
-            Ok((_, t, _)) => t.iter().copied().fold(f64::INFINITY, f64::min),
+            Ok(sol) => sol.tensions.iter().copied().fold(f64::INFINITY, f64::min),
             Err(StaticsError::OutsideWorkspace { tension, .. }) => tension,
             Err(_) => -1e6 - 1e6 * yaw.abs(),
         }
