@@ -30,10 +30,10 @@
 //! enter the equations through their end force on the platform and its stiffness
 //! (see `docs/simulator.md` for the limits of this model).
 //!
-//! One file per solver: [`mixed`] (Newton on pose and tensions), [`primal`] (Newton on
-//! the energy of elastic straight cables), `rigid` (rigid over-constrained robots),
-//! [`distribution`] (tension distribution), [`igsm`] (inverse geometrico-static model),
-//! `stability`; all share [`step_limit`] and [`raise`].
+//! One file per solver: `mixed` (Newton on pose and tensions), `primal` (Newton on the
+//! energy of elastic straight cables), `rigid` (rigid over-constrained robots),
+//! `distribution` ([`tension_distribution`]), `igsm` ([`inverse_geometrico_static`]),
+//! `stability`; all share one step-limit and one damping helper.
 
 mod distribution;
 mod igsm;
