@@ -399,6 +399,7 @@ fn errors_name_their_file_and_never_a_fake_position() {
         e.contains("missing-key.toml: ") && !e.contains(":0:0"),
         "{e}"
     );
+    assert!(e.contains("fix: add the key"), "{e}");
 
     // A home outside the static workspace: the hint is about `home`, not the commands.
     let text = std::fs::read_to_string(repo(IRMA)).unwrap();

@@ -217,11 +217,12 @@ impl TrajectorySource {
         })?;
         let trajectory: Trajectory = toml::from_str(&text).map_err(|e| {
             let msg = e.message().trim().replace('\n', " ");
-            SimError::new(
-                toml_location(&file, &text, &e),
-                msg,
-                "correct the trajectory at that place (types: scan, grid, csv; docs/simulator.md)",
-            )
+            let hint = if msg.contains("missing field") {
+                "add the key (docs/simulator.md, section 4, lists each trajectory type's keys)"
+            } else {
+                "correct the trajectory at that place (types: scan, grid, csv; docs/simulator.md)"
+            };
+            SimError::new(toml_location(&file, &text, &e), msg, hint)
         })?;
         Ok(TrajectorySource {
             trajectory,
