@@ -139,9 +139,36 @@ impl Dataset {
         v
     }
 
+    /// The first infinite or NaN value, as `(row, column name, value)` with `row` the
+    /// 1-based data row (the file's line is `row + 1`, after the header).
+    pub fn first_non_finite(&self) -> Option<(usize, &str, f64)> {
+        for (r, s) in self.rows.iter().enumerate() {
+            for (c, v) in self.values(s).iter().enumerate() {
+                if let Some(x) = v
+                    && !x.is_finite()
+                {
+                    return Some((r + 1, &self.columns[c], *x));
+                }
+            }
+        }
+        None
+    }
+
     /// Writes the CSV (header row first, `{}` formatting of f64 so values round-trip
     /// exactly and the bytes depend only on the values; empty cells for `None`).
+    /// A dataset holding an infinite or NaN value is refused (an `InvalidData` error
+    /// naming the row and column) before anything is written: the last defence against
+    /// an effect whose magnitude escaped validation.
     pub fn write_csv<W: Write>(&self, mut w: W) -> std::io::Result<()> {
+        if let Some((row, col, v)) = self.first_non_finite() {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "row {row} (line {}), column `{col}`: the simulated value {v} is not finite; an effect's magnitude is beyond any machine (docs/effects.md gives the plausible ranges)",
+                    row + 1
+                ),
+            ));
+        }
         writeln!(w, "{}", self.columns.join(","))?;
         let mut line = String::with_capacity(512);
         for s in &self.rows {
@@ -214,5 +241,46 @@ impl Truth<'_> {
     /// The truth as TOML text.
     pub fn to_toml(&self) -> Result<String, String> {
         toml::to_string(self).map_err(|e| format!("cannot serialise the truth file: {e}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn non_finite_values_are_refused_with_row_and_column() {
+        let robot = Robot::load(format!(
+            "{}/../../robots/irma4u.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let mut ds = Dataset::new(&robot);
+        let n = robot.cable_count();
+        let row = |t: f64| Sample {
+            t,
+            lengths: vec![Some(1.0); n],
+            swivels: vec![Some(0.1); n],
+            tensions: vec![Some(50.0); n],
+            lasers: vec![None; n],
+            ahrs: Some([0.0; 3]),
+            truth: Some([0.0; 6]),
+            command: Some([0.0; 6]),
+            payload: 0.0,
+            segment: 0,
+        };
+        ds.rows.push(row(0.0));
+        ds.rows.push(row(0.1));
+        let mut buf = Vec::new();
+        ds.write_csv(&mut buf).unwrap();
+        ds.rows[1].tensions[2] = Some(f64::NAN);
+        assert_eq!(
+            ds.first_non_finite().map(|f| (f.0, f.1.to_string())),
+            Some((2, "tau_3".to_string()))
+        );
+        let mut buf = Vec::new();
+        let e = ds.write_csv(&mut buf).unwrap_err().to_string();
+        assert!(e.starts_with("row 2 (line 3), column `tau_3`"), "{e}");
+        assert!(buf.is_empty(), "nothing written");
     }
 }
