@@ -221,9 +221,9 @@ fn sanity(robot: &Robot, pose: &Pose) -> Result<Sanity, String> {
     let machine = Machine::elastic(robot);
     let tensions = if robot.class() == RobotClass::UnderActuated {
         match inverse_geometrico_static(&Machine::rigid(robot), &x, &robot.actuated) {
-            Ok((xe, tau, _)) => {
-                equilibrium = Some(xe);
-                Some(tau)
+            Ok(solution) => {
+                equilibrium = Some(solution.pose);
+                Some(solution.tensions)
             }
             Err(e) => {
                 warnings.push(format!(

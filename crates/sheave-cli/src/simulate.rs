@@ -1,10 +1,8 @@
 //! `sheave simulate`: runs the physics simulator (sheave-sim) on a robot, a scenario
 //! and a trajectory, and writes the dataset CSV and, optionally, the truth TOML.
 
-use indicatif::{ProgressBar, ProgressStyle};
 use sheave_model::Robot;
 use sheave_sim::{Scenario, Simulator, TrajectorySource, Truth};
-use std::io::{BufWriter, IsTerminal, Write};
 use std::path::PathBuf;
 
 /// Arguments of `sheave simulate`.
@@ -38,27 +36,18 @@ pub struct SimulateArgs {
     pub allow_unphysical: bool,
 }
 
-/// Prints one line on stdout; a closed or full stdout is an error line, not a panic.
-fn say(line: &str) -> Result<(), String> {
-    writeln!(std::io::stdout().lock(), "{line}")
-        .map_err(|e| format!("cannot write to stdout: {e}; fix: check where the output goes"))
-}
-
-fn bar(len: u64) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(len);
-    if let Ok(style) =
-        ProgressStyle::with_template("simulating [{bar:40}] {pos}/{len} steps ({eta})")
-    {
-        pb.set_style(style.progress_chars("=> "));
-    }
-    pb
-}
-
 /// Runs the subcommand. The error is one line: what, where, how to fix.
 pub fn run(args: &SimulateArgs) -> Result<(), String> {
+    // Inputs and outputs checked before any work (docs/cli.md, "Outputs").
+    let mut outputs = crate::io::Outputs::new();
+    outputs
+        .input(&args.robot)
+        .input(&args.scenario)
+        .input(&args.trajectory);
+    outputs.output(&args.output)?;
+    if let Some(tp) = &args.truth {
+        outputs.output(tp)?;
+    }
     let robot = Robot::load(&args.robot).map_err(|e| e.to_string())?;
     let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let traj = TrajectorySource::load(&args.trajectory).map_err(|e| e.to_string())?;
@@ -83,7 +72,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
             format!("{}: {e}", args.robot.display())
         }
     })?;
-    let pb = bar(steps.len() as u64);
+    let pb = crate::progress::bar(steps.len() as u64, "simulating");
     let label = args.trajectory.display().to_string();
     let ds = sim
         .run(&steps, &label, &mut |done, _| pb.set_position(done as u64))
@@ -116,7 +105,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
             "warning: writing a dataset whose machine left the physical regime (--allow-unphysical)"
         );
     }
-    say(&summary)?;
+    outln!("{summary}");
     if let Some((row, col, v)) = ds.first_non_finite() {
         return Err(format!(
             "{}: row {row} (line {}), column `{col}`: the simulated value {v} is not finite, so the dataset was not written; fix: keep the scenario's effect magnitudes within the plausible ranges of docs/effects.md",
@@ -124,16 +113,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
             row + 1
         ));
     }
-    let file = std::fs::File::create(out)
-        .map_err(|e| format!("{}: cannot create the dataset file: {e}; fix: check the directory exists and is writable", out.display()))?;
-    let mut w = BufWriter::new(file);
-    ds.write_csv(&mut w).and_then(|_| w.flush()).map_err(|e| {
-        format!(
-            "{}: cannot write the dataset: {e}; fix: check the disk space and permissions",
-            out.display()
-        )
-    })?;
-    say(&format!("wrote {}", out.display()))?;
+    outputs.stage_with(out, |w| ds.write_csv(w))?;
     if let Some(tp) = &args.truth {
         let truth = Truth {
             robot: robot.name.clone(),
@@ -147,9 +127,13 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
         let text = truth
             .to_toml()
             .map_err(|e| format!("{}: {e}; fix: report this as a bug", tp.display()))?;
-        std::fs::write(tp, text)
-            .map_err(|e| format!("{}: cannot write the truth file: {e}; fix: check the directory exists and is writable", tp.display()))?;
-        say(&format!("wrote {}", tp.display()))?;
+        outputs.stage(tp, text)?;
+    }
+    // Every output written to its temporary file: now all renamed into place.
+    outputs.commit()?;
+    outln!("wrote {}", out.display());
+    if let Some(tp) = &args.truth {
+        outln!("wrote {}", tp.display());
     }
     Ok(())
 }
