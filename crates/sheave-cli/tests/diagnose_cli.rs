@@ -176,6 +176,8 @@ fn truth_and_diagnosis_files_load_in_simulate_and_estimate() {
         "50",
         "-o",
         &again,
+        // The first simulation wrote this file: replacing it needs --force.
+        "--force",
     ]);
     let fitted = mean_position_error(&ok(&[
         "estimate",
