@@ -2,7 +2,11 @@
 //! the manner of the tension-aware paper's Figs. 2-3. Axes in SI units.
 
 use crate::identify::ChannelModels;
-use std::fmt::Write;
+use sheave_plot::Prec::{self, Fixed};
+use sheave_plot::Svg;
+
+/// Numbers printed in the shortest form.
+const S: Prec = Prec::Shortest;
 
 const W: f64 = 640.0;
 const H: f64 = 420.0;
@@ -58,34 +62,31 @@ pub fn plot(m: &ChannelModels) -> Option<String> {
     let x = |t: f64| L + (t - tmin) / (tmax - tmin).max(1e-12) * (W - L - R);
     let y = |e: f64| H - B - e.clamp(0.0, emax) / emax * (H - T - B);
     let unit = s.quantity.unit();
-    let mut out = String::new();
-    let _ = write!(
-        out,
-        r#"<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" viewBox="0 0 {W} {H}" font-family="sans-serif" font-size="12">"#
-    );
-    let _ = write!(
-        out,
-        r#"<rect width="{W}" height="{H}" fill="white"/><text x="{}" y="24" text-anchor="middle" font-size="14">{}: error vs tension</text>"#,
-        W / 2.0,
-        s.label
-    );
+    let mut svg = Svg::compact();
+    svg.root(W, H, true)
+        .attr("font-family", "sans-serif")
+        .attr("font-size", "12")
+        .open();
+    svg.el("rect")
+        .num("width", W, S)
+        .num("height", H, S)
+        .attr("fill", "white")
+        .end();
+    svg.text_at(W / 2.0, 24.0, "middle", S)
+        .attr("font-size", "14")
+        .text(&format!("{}: error vs tension", s.label));
     // Samples, thinned deterministically to at most 4000 points.
     let stride = (s.tau.len() / 4000).max(1);
     for k in (0..s.tau.len()).step_by(stride) {
-        let _ = write!(
-            out,
-            r##"<circle cx="{:.1}" cy="{:.1}" r="1" fill="#4477cc" fill-opacity="0.35"/>"##,
-            x(s.tau[k]),
-            y(s.signed[k].abs())
-        );
+        svg.circle([x(s.tau[k]), y(s.signed[k].abs())], 1.0, Fixed(1))
+            .attr("fill", "#4477cc")
+            .attr("fill-opacity", "0.35")
+            .end();
     }
     for (t, p) in bins.tau.iter().zip(&bins.peak) {
-        let _ = write!(
-            out,
-            r##"<circle cx="{:.1}" cy="{:.1}" r="2.5" fill="#cc2222"/>"##,
-            x(*t),
-            y(*p)
-        );
+        svg.circle([x(*t), y(*p)], 2.5, Fixed(1))
+            .attr("fill", "#cc2222")
+            .end();
     }
     let curves: [Curve<'_>; 3] = [
         ("linear", "#000000", m.linear.as_ref(), |c, t| {
@@ -100,89 +101,75 @@ pub fn plot(m: &ChannelModels) -> Option<String> {
     ];
     for (i, (name, col, fit, f)) in curves.iter().enumerate() {
         let Some(fit) = fit else { continue };
-        let mut d = String::new();
         let lo = tmin.max(bins.tau[0] * 0.5).max(1e-3);
-        for k in 0..=200 {
-            let t = lo + (tmax - lo) * k as f64 / 200.0;
-            let e = f(&fit.coefficients, t).max(m.floor);
-            let _ = write!(
-                d,
-                "{}{:.1},{:.1}",
-                if k == 0 { "M" } else { " L" },
-                x(t),
-                y(e)
-            );
-        }
-        let dash = if i == 0 {
-            ""
+        let pts: Vec<[f64; 2]> = (0..=200)
+            .map(|k| {
+                let t = lo + (tmax - lo) * k as f64 / 200.0;
+                let e = f(&fit.coefficients, t).max(m.floor);
+                [x(t), y(e)]
+            })
+            .collect();
+        let e = svg
+            .path(&pts, Fixed(1))
+            .attr("fill", "none")
+            .attr("stroke", col)
+            .attr("stroke-width", "1.5");
+        if i == 0 {
+            e.end();
         } else {
-            r#" stroke-dasharray="6,3""#
-        };
-        let _ = write!(
-            out,
-            r#"<path d="{d}" fill="none" stroke="{col}" stroke-width="1.5"{dash}/>"#
-        );
-        let _ = write!(
-            out,
-            r#"<text x="{}" y="{}" fill="{col}">{name} (R^2 {:.2})</text>"#,
-            W - R - 150.0,
-            T + 16.0 * (i as f64 + 2.0),
-            fit.r2
-        );
+            e.attr("stroke-dasharray", "6,3").end();
+        }
+        svg.el("text")
+            .num("x", W - R - 150.0, S)
+            .num("y", T + 16.0 * (i as f64 + 2.0), S)
+            .attr("fill", col)
+            .text(&format!("{name} (R^2 {:.2})", fit.r2));
     }
-    let _ = write!(
-        out,
-        r##"<text x="{}" y="{}" fill="#cc2222">peak per {} N bin</text>"##,
-        W - R - 150.0,
-        T + 16.0,
-        bins.width
-    );
+    svg.el("text")
+        .num("x", W - R - 150.0, S)
+        .num("y", T + 16.0, S)
+        .attr("fill", "#cc2222")
+        .text(&format!("peak per {} N bin", bins.width));
     // Axes.
-    let _ = write!(
-        out,
-        r#"<line x1="{L}" y1="{}" x2="{}" y2="{}" stroke="black"/><line x1="{L}" y1="{T}" x2="{L}" y2="{}" stroke="black"/>"#,
-        H - B,
-        W - R,
-        H - B,
-        H - B
-    );
+    svg.line([L, H - B], [W - R, H - B], S)
+        .attr("stroke", "black")
+        .end();
+    svg.line([L, T], [L, H - B], S)
+        .attr("stroke", "black")
+        .end();
     for t in ticks(tmin, tmax) {
-        let _ = write!(
-            out,
-            r#"<line x1="{0:.1}" y1="{1}" x2="{0:.1}" y2="{2}" stroke="black"/><text x="{0:.1}" y="{3}" text-anchor="middle">{4}</text>"#,
-            x(t),
-            H - B,
-            H - B + 5.0,
-            H - B + 18.0,
-            t
-        );
+        svg.el("line")
+            .num("x1", x(t), Fixed(1))
+            .num("y1", H - B, S)
+            .num("x2", x(t), Fixed(1))
+            .num("y2", H - B + 5.0, S)
+            .attr("stroke", "black")
+            .end();
+        svg.el("text")
+            .num("x", x(t), Fixed(1))
+            .num("y", H - B + 18.0, S)
+            .attr("text-anchor", "middle")
+            .text(&format!("{t}"));
     }
     for e in ticks(0.0, emax) {
-        let _ = write!(
-            out,
-            r#"<line x1="{0}" y1="{1:.1}" x2="{2}" y2="{1:.1}" stroke="black"/><text x="{3}" y="{4:.1}" text-anchor="end">{5:.2e}</text>"#,
-            L - 5.0,
-            y(e),
-            L,
-            L - 8.0,
-            y(e) + 4.0,
-            e
-        );
+        svg.el("line")
+            .num("x1", L - 5.0, S)
+            .num("y1", y(e), Fixed(1))
+            .num("x2", L, S)
+            .num("y2", y(e), Fixed(1))
+            .attr("stroke", "black")
+            .end();
+        svg.el("text")
+            .num("x", L - 8.0, S)
+            .num("y", y(e) + 4.0, Fixed(1))
+            .attr("text-anchor", "end")
+            .text(&format!("{e:.2e}"));
     }
-    let _ = write!(
-        out,
-        r#"<text x="{}" y="{}" text-anchor="middle">cable tension tau_{} (N)</text>"#,
-        (L + W - R) / 2.0,
-        H - 18.0,
-        s.cable.unwrap_or(0)
-    );
-    let _ = write!(
-        out,
-        r#"<text x="18" y="{}" text-anchor="middle" transform="rotate(-90 18 {})">|{} error| ({unit})</text>"#,
-        (T + H - B) / 2.0,
-        (T + H - B) / 2.0,
-        s.label
-    );
-    out += "</svg>\n";
-    Some(out)
+    svg.text_at((L + W - R) / 2.0, H - 18.0, "middle", S)
+        .text(&format!("cable tension tau_{} (N)", s.cable.unwrap_or(0)));
+    let mid = (T + H - B) / 2.0;
+    svg.text_at(18.0, mid, "middle", S)
+        .rotate(-90.0, [18.0, mid], S)
+        .text(&format!("|{} error| ({unit})", s.label));
+    Some(svg.finish())
 }
