@@ -8,6 +8,120 @@ use std::f64::consts::PI;
 /// A pose as the 6-vector the solvers work on: `[x, y, z, roll, pitch, yaw]` (m, rad).
 pub type PoseVector = Vector6<f64>;
 
+/// The names of the pose coordinates in pose-vector order: `x`, `y`, `z` (m) and `roll`,
+/// `pitch`, `yaw` (rad), as robot files, datasets and reports spell them.
+pub const COORDINATE_NAMES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+
+/// Why a text is not a pose `x,y,z,roll,pitch,yaw` ([`Pose`]'s [`FromStr`]).
+///
+/// The messages say what is wrong and how to fix it, without naming where the text
+/// came from: callers prefix that (the command line says `--pose`).
+#[derive(Clone, Debug, PartialEq)]
+pub enum PoseParseError {
+    /// Not six comma-separated values.
+    Count {
+        /// The whole text.
+        text: String,
+        /// How many values it has.
+        count: usize,
+    },
+    /// A value that is not a finite number.
+    NotANumber {
+        /// Its position, 1-based.
+        position: usize,
+        /// The value's text.
+        text: String,
+    },
+    /// A coordinate beyond the plausible range of a robot file
+    /// ([`MAX_COORDINATE`](crate::description::limits::MAX_COORDINATE) m,
+    /// [`MAX_ANGLE`](crate::description::limits::MAX_ANGLE) rad).
+    OutOfRange {
+        /// Index in pose-vector order ([`COORDINATE_NAMES`]).
+        coordinate: usize,
+        /// The value (m or rad).
+        value: f64,
+    },
+}
+
+impl std::fmt::Display for PoseParseError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PoseParseError::Count { text, count } => write!(
+                f,
+                "`{text}` has {count} values; give six: x,y,z,roll,pitch,yaw (m, rad)"
+            ),
+            PoseParseError::NotANumber { position, text } => write!(
+                f,
+                "value {position} `{text}` is not a finite number; give x,y,z,roll,pitch,yaw in m and rad"
+            ),
+            PoseParseError::OutOfRange { coordinate, value } => {
+                let (max, unit) = coordinate_range(*coordinate);
+                write!(
+                    f,
+                    "{} = {value:e} {unit} is outside the plausible range -{max} to {max} {unit}; give a pose near the robot (docs/robots.md lists the ranges)",
+                    COORDINATE_NAMES[*coordinate]
+                )
+            }
+        }
+    }
+}
+
+impl std::error::Error for PoseParseError {}
+
+/// The plausible magnitude and unit of pose coordinate `k` (pose-vector order).
+fn coordinate_range(k: usize) -> (f64, &'static str) {
+    use crate::description::limits::{MAX_ANGLE, MAX_COORDINATE};
+    if k < 3 {
+        (MAX_COORDINATE, "m")
+    } else {
+        (MAX_ANGLE, "rad")
+    }
+}
+
+impl std::str::FromStr for Pose {
+    type Err = PoseParseError;
+
+    /// Parses `x,y,z,roll,pitch,yaw` (m, rad; spaces around the values allowed). Every
+    /// value must be finite and within the plausible range of a robot file.
+    ///
+    /// ```
+    /// use sheave_model::Pose;
+    /// let p: Pose = "0.1, -0.2, 1.0, 0, 0, 0.5".parse().unwrap();
+    /// assert_eq!(p, Pose::new(0.1, -0.2, 1.0, 0.0, 0.0, 0.5));
+    /// assert!("1,2".parse::<Pose>().is_err());
+    /// ```
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        let v: Vec<&str> = s.split(',').map(str::trim).collect();
+        if v.len() != 6 {
+            return Err(PoseParseError::Count {
+                text: s.to_string(),
+                count: v.len(),
+            });
+        }
+        let mut x = [0.0; 6];
+        for (k, t) in v.iter().enumerate() {
+            x[k] = match t.parse::<f64>() {
+                Ok(f) if f.is_finite() => f,
+                _ => {
+                    return Err(PoseParseError::NotANumber {
+                        position: k + 1,
+                        text: t.to_string(),
+                    });
+                }
+            };
+        }
+        for (k, value) in x.iter().enumerate() {
+            if value.abs() > coordinate_range(k).0 {
+                return Err(PoseParseError::OutOfRange {
+                    coordinate: k,
+                    value: *value,
+                });
+            }
+        }
+        Ok(Pose::new(x[0], x[1], x[2], x[3], x[4], x[5]))
+    }
+}
+
 /// Wraps an angle to the half-open interval (-pi, pi].
 ///
 /// ```
@@ -203,6 +317,47 @@ impl PoseFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn parses_a_pose_and_names_each_problem() {
+        let p: Pose = " 1, 2,3 ,0.1,-0.2,0.3".parse().unwrap();
+        assert_eq!(p, Pose::new(1.0, 2.0, 3.0, 0.1, -0.2, 0.3));
+        assert_eq!(
+            "1,2".parse::<Pose>(),
+            Err(PoseParseError::Count {
+                text: "1,2".into(),
+                count: 2
+            })
+        );
+        assert_eq!(
+            "1,2,nan,0,0,0".parse::<Pose>(),
+            Err(PoseParseError::NotANumber {
+                position: 3,
+                text: "nan".into()
+            })
+        );
+        assert_eq!(
+            "0,0,0,0,4,0".parse::<Pose>(),
+            Err(PoseParseError::OutOfRange {
+                coordinate: 4,
+                value: 4.0
+            })
+        );
+        let e = "0,0,0,0,4,0".parse::<Pose>().unwrap_err().to_string();
+        assert!(e.starts_with("pitch = 4e0 rad is outside"), "{e}");
+        // 1 km is plausible, 1.001 km is not.
+        assert!("1000,0,0,0,0,0".parse::<Pose>().is_ok());
+        assert!("1001,0,0,0,0,0".parse::<Pose>().is_err());
+    }
+
+    #[test]
+    fn coordinate_names_follow_the_pose_vector() {
+        use crate::Coordinate;
+        for c in Coordinate::ALL {
+            assert_eq!(c.name(), COORDINATE_NAMES[c.index()]);
+        }
+        assert_eq!(COORDINATE_NAMES[5], "yaw");
+    }
 
     #[test]
     fn wrap_is_half_open() {

@@ -45,7 +45,7 @@ impl Coordinate {
 
     /// The name used in files (`x`, ..., `yaw`).
     pub fn name(self) -> &'static str {
-        ["x", "y", "z", "roll", "pitch", "yaw"][self as usize]
+        crate::pose::COORDINATE_NAMES[self as usize]
     }
 
     /// Parses a file name of a coordinate.

@@ -10,6 +10,7 @@
 pub mod dataset;
 pub mod error;
 pub mod kinematics;
+pub mod pose_statics;
 pub mod simulator;
 pub mod statics;
 pub mod trajectory;

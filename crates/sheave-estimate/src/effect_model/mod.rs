@@ -10,6 +10,7 @@
 //! tensions, creep states, latency-shifted signals); [`EffectModel::predict_builtin`]
 //! gives `h(x; theta)` with its Jacobians in `x` and `theta`.
 
+pub mod changes;
 pub mod params;
 mod predict;
 mod prepare;
