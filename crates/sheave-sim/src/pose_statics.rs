@@ -7,7 +7,7 @@
 //! ```
 //! use sheave_model::Robot;
 //! use sheave_sim::pose_statics::PoseStatics;
-//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/irma4u.toml");
+//! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/ipanema3.toml");
 //! let robot = Robot::load(path).unwrap();
 //! // No fallback tensions are needed where a feasible distribution exists.
 //! let s = PoseStatics::at(&robot, &robot.home, |_| Ok(vec![0.0; 8])).unwrap();
@@ -324,7 +324,7 @@ mod tests {
 
     #[test]
     fn under_actuated_robot_gets_an_equilibrium() {
-        let r = robot("robocrane");
+        let r = robot("irma4u");
         assert_eq!(r.class(), RobotClass::UnderActuated);
         let s = PoseStatics::at(&r, &r.home, no_fallback).unwrap();
         let xe = s.equilibrium.unwrap();
