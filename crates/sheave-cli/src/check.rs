@@ -77,14 +77,13 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
     }
     // Without a feasible distribution, the stiffness uses the least-squares tensions
     // clamped at zero (an estimate, said so in docs/robots.md).
-    let sanity = PoseStatics::at(&robot, &pose, |x| static_tensions(&robot, x, None)).map_err(
-        |e| {
+    let sanity =
+        PoseStatics::at(&robot, &pose, |x| static_tensions(&robot, x, None)).map_err(|e| {
             format!(
                 "{}: at the pose: {e}; choose a pose inside the workspace",
                 a.robot
             )
-        },
-    )?;
+        })?;
     if a.json {
         let cables: Vec<_> = robot
             .cables

@@ -23,7 +23,8 @@ pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulle
 pub use description::DescriptionError;
 pub use interference::{CABLE_CLEARANCE, CablePair, CableSegment};
 pub use pose::{
-    COORDINATE_NAMES, Pose, PoseFrame, PoseParseError, PoseVector, rotation_angle, rotation_rpy, rpy_from_rotation, wrap_angle,
+    COORDINATE_NAMES, Pose, PoseFrame, PoseParseError, PoseVector, rotation_angle, rotation_rpy,
+    rpy_from_rotation, wrap_angle,
 };
 pub use robot::{
     Ahrs, Cable, CableSensors, Coordinate, Encoder, Laser, LoadCell, Platform, Robot, RobotClass,

@@ -12,7 +12,7 @@ pub type PoseVector = Vector6<f64>;
 /// `pitch`, `yaw` (rad), as robot files, datasets and reports spell them.
 pub const COORDINATE_NAMES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
 
-/// Why a text is not a pose `x,y,z,roll,pitch,yaw` ([`Pose`]'s [`FromStr`]).
+/// Why a text is not a pose `x,y,z,roll,pitch,yaw` ([`Pose`]'s [`FromStr`](std::str::FromStr)).
 ///
 /// The messages say what is wrong and how to fix it, without naming where the text
 /// came from: callers prefix that (the command line says `--pose`).

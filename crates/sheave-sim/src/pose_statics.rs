@@ -49,8 +49,7 @@ impl Stiffness {
     /// or the matrix is not finite.
     pub fn at(robot: &Robot, x: &PoseVector, tau: &[f64]) -> Option<Stiffness> {
         let rd = RotationDerivatives::new(x);
-        let (_, _, gh) =
-            gravity_terms(&rd, robot.platform.mass, &robot.platform.center_of_gravity);
+        let (_, _, gh) = gravity_terms(&rd, robot.platform.mass, &robot.platform.center_of_gravity);
         let mut k: Matrix6<f64> = gh;
         for (c, t) in robot.cables.iter().zip(tau) {
             let e = eval_cable(c, &rd).ok()?;

@@ -100,7 +100,10 @@ impl EffectChanges {
             }
         }
         if robot.ahrs.is_some() {
-            for (k, s) in [Signal::Roll, Signal::Pitch, Signal::Yaw].into_iter().enumerate() {
+            for (k, s) in [Signal::Roll, Signal::Pitch, Signal::Yaw]
+                .into_iter()
+                .enumerate()
+            {
                 list.push((s, Builtin::Ahrs(k)));
             }
         }
@@ -109,10 +112,7 @@ impl EffectChanges {
             let at = |m: &EffectModel| {
                 m.predict(b, &x, &row, None)
                     .map(|v| v.0)
-                    .map_err(|error| ChangesError::Reading {
-                        signal,
-                        error,
-                    })
+                    .map_err(|error| ChangesError::Reading { signal, error })
             };
             readings.push(Change {
                 nominal: at(&nominal)?,
