@@ -59,6 +59,14 @@ pub trait ErrorModel: Send + Sync + Debug {
         Ok(())
     }
 
+    /// The smallest tension in `[lo, hi]` (N) at which the model's own expression,
+    /// before its `floor`, is zero or negative, if there is one: there the floor alone
+    /// gives `e` (docs/error-models.md, "Floors"). The default says none.
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        let _ = (lo, hi);
+        None
+    }
+
     /// Residual weight `1 / e^2` (vanishes, never NaN or inf, as `e -> inf`) and
     /// termination tolerance `T = e`.
     fn weight_and_tolerance(&self, aux: Option<f64>) -> Result<(f64, f64), ErrorModelError> {
@@ -156,6 +164,16 @@ impl ErrorModel for Linear {
         let tau = tension(aux, "linear")?;
         Ok((self.a + self.b * tau).max(self.floor))
     }
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        // A line is not positive on an end of the interval, or nowhere.
+        if self.a + self.b * lo <= 0.0 {
+            Some(lo)
+        } else if self.a + self.b * hi <= 0.0 {
+            Some(-self.a / self.b)
+        } else {
+            None
+        }
+    }
     fn validate(&self) -> Result<(), String> {
         finite_params("linear", &[("a", self.a), ("b", self.b)])?;
         positive_floor("linear", self.floor)
@@ -189,6 +207,19 @@ impl ErrorModel for Inverse {
         }
         // c / tau may overflow to +inf for a tiny tau: that is a zero weight, not NaN.
         Ok((self.c / tau + self.d).max(self.floor))
+    }
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        // With c >= 0, c / tau + d falls as tau grows: its smallest value is at hi.
+        if hi > 0.0 && self.c / hi + self.d <= 0.0 {
+            let lo = lo.max(f64::MIN_POSITIVE);
+            Some(if self.c / lo + self.d <= 0.0 {
+                lo
+            } else {
+                -self.c / self.d
+            })
+        } else {
+            None
+        }
     }
     fn validate(&self) -> Result<(), String> {
         finite_params("inverse", &[("c", self.c), ("d", self.d)])?;
@@ -227,6 +258,18 @@ impl ErrorModel for Polynomial {
         } else {
             e.max(self.floor)
         })
+    }
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        // Sampled at 257 points (assumed fine enough for the low degrees fitted).
+        (0..=256)
+            .map(|k| lo + (hi - lo) * k as f64 / 256.0)
+            .find(|&tau| {
+                self.coefficients
+                    .iter()
+                    .rev()
+                    .fold(0.0, |acc, c| acc * tau + c)
+                    <= 0.0
+            })
     }
     fn validate(&self) -> Result<(), String> {
         if self.coefficients.is_empty() {
@@ -281,6 +324,37 @@ mod tests {
         assert!((m.expected_error(Some(10.0)).unwrap() - (0.007164 - 5.4e-4)).abs() < 1e-15);
         assert_eq!(m.expected_error(Some(190.0)).unwrap(), 1e-3);
         assert!(m.expected_error(None).is_err());
+    }
+
+    #[test]
+    fn zero_crossings_inside_a_tension_range_are_found() {
+        let lin = Linear {
+            a: 9.213e-3,
+            b: -3.8e-4,
+            floor: 1e-6,
+        };
+        let t = lin.non_positive_in(5.0, 500.0).unwrap();
+        assert!((t - 9.213e-3 / 3.8e-4).abs() < 1e-9, "{t}");
+        assert_eq!(lin.non_positive_in(5.0, 20.0), None);
+        let inv = Inverse {
+            c: 0.2,
+            d: -0.01,
+            floor: 1e-6,
+        };
+        assert!((inv.non_positive_in(5.0, 500.0).unwrap() - 20.0).abs() < 1e-9);
+        let ok = Inverse {
+            c: 0.2,
+            d: 0.003,
+            floor: 1e-6,
+        };
+        assert_eq!(ok.non_positive_in(5.0, 500.0), None);
+        let poly = Polynomial {
+            coefficients: vec![1.0, -0.01],
+            floor: 1e-6,
+        };
+        let t = poly.non_positive_in(0.0, 256.0).unwrap();
+        assert_eq!(t, 100.0);
+        assert_eq!(Constant { std: 1.0 }.non_positive_in(0.0, 1.0), None);
     }
 
     #[test]

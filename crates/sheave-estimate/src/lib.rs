@@ -12,7 +12,8 @@
 //! | `e_i` | [`error_model`] |
 //! | which channels, with which `e_i` | [`channel_set`] (`models/*.toml`) |
 //! | the minimisation | [`solver`] |
-//! | samples, warm starts, figures | [`estimator`], [`dataset`] |
+//! | samples, warm starts | [`estimator`], [`dataset`] |
+//! | plausibility, covariance diagnostics, run figures | [`quality`] |
 //! | checking a channel's analytic row | [`jacobian_check`] |
 
 #![deny(missing_docs)]
@@ -24,14 +25,18 @@ pub mod effect_model;
 pub mod error_model;
 pub mod estimator;
 pub mod jacobian_check;
+pub mod quality;
 pub mod solver;
 
 pub use channel::{Channel, EvalContext, EvalError, ResidualKind};
-pub use channel_set::{ChannelSet, ChannelSpec};
+pub use channel_set::{ChannelSet, ChannelSpec, PLAUSIBLE_ERROR};
 pub use dataset::{Dataset, DatasetError};
 pub use effect_model::EffectModel;
 pub use error_model::{ErrorModel, ErrorModelError};
-pub use estimator::{Estimator, InitialGuess, SampleEstimate, Summary, Workspace};
+pub use estimator::{
+    Diagnostics, Estimator, Implausible, InitialGuess, SIGMA_LIMITS, SampleEstimate, Summary,
+    Workspace,
+};
 pub use solver::{
     AnySolver, GaussNewton, LevenbergMarquardt, SolveReport, Solver, Status, Termination,
 };

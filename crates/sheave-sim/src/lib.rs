@@ -4,13 +4,15 @@
 //! estimator. See `docs/simulator.md` for the models, equations, parameters and limits.
 #![deny(missing_docs)]
 // Numeric kernels index several parallel per-cable arrays in one loop; index loops are
-// clearer there than zipped iterators, and solver return tuples are local plumbing.
-#![allow(clippy::needless_range_loop, clippy::type_complexity)]
+// clearer there than zipped iterators.
+#![allow(clippy::needless_range_loop)]
 
+pub mod bounded;
 pub mod dataset;
 pub mod error;
 pub mod kinematics;
 pub mod pose_statics;
+pub mod sanity;
 pub mod simulator;
 pub mod statics;
 pub mod trajectory;
@@ -21,8 +23,9 @@ pub use sheave_effects::{catenary, effects, envelope, scenario};
 
 pub use dataset::{Dataset, HomingTruth, Sample, Truth};
 pub use error::{SimError, StaticsError};
+pub use sanity::{SanityLimits, SanityReport};
 pub use scenario::Scenario;
 pub use sheave_effects::{ChannelGroup, Effect, Envelope, Perturbations, Signal};
 pub use simulator::{Simulator, TrueState};
-pub use statics::{CableLaw, Equilibrium, Machine, StaticsOptions};
+pub use statics::{CableLaw, Equilibrium, IgsmSolution, Machine, StaticsOptions};
 pub use trajectory::{Step, Trajectory, TrajectorySource};

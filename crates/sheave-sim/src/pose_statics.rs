@@ -60,7 +60,12 @@ impl Stiffness {
         if !k.iter().all(|v| v.is_finite()) {
             return None;
         }
-        let eig = SymmetricEigen::new(k);
+        // Bounded like every decomposition of the statics (`bounded.rs`).
+        let eig = SymmetricEigen::try_new(
+            k,
+            f64::EPSILON,
+            crate::bounded::MAX_DECOMPOSITION_ITERATIONS,
+        )?;
         let (mut lo, mut hi) = (0, 0);
         for i in 1..6 {
             if eig.eigenvalues[i] < eig.eigenvalues[lo] {
@@ -225,9 +230,9 @@ impl PoseStatics {
         let mut equilibrium = None;
         let tensions = if robot.class() == RobotClass::UnderActuated {
             match inverse_geometrico_static(&Machine::rigid(robot), &x, &robot.actuated) {
-                Ok((xe, tau, _)) => {
-                    equilibrium = Some(xe);
-                    Some(tau)
+                Ok(solution) => {
+                    equilibrium = Some(solution.pose);
+                    Some(solution.tensions)
                 }
                 Err(e) => {
                     warnings.push(StaticsWarning::NoEquilibrium(e));
