@@ -11,6 +11,7 @@ pub mod bounded;
 pub mod dataset;
 pub mod error;
 pub mod kinematics;
+pub mod pose_statics;
 pub mod sanity;
 pub mod simulator;
 pub mod statics;
