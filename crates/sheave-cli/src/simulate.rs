@@ -1,10 +1,8 @@
 //! `sheave simulate`: runs the physics simulator (sheave-sim) on a robot, a scenario
 //! and a trajectory, and writes the dataset CSV and, optionally, the truth TOML.
 
-use indicatif::{ProgressBar, ProgressStyle};
 use sheave_model::Robot;
 use sheave_sim::{Scenario, Simulator, TrajectorySource, Truth};
-use std::io::{BufWriter, IsTerminal, Write};
 use std::path::PathBuf;
 
 /// Arguments of `sheave simulate`.
@@ -31,23 +29,25 @@ pub struct SimulateArgs {
     /// Output truth file (TOML): every effect with its parameters, and the homing.
     #[arg(long)]
     pub truth: Option<PathBuf>,
-}
-
-fn bar(len: u64) -> ProgressBar {
-    if !std::io::stderr().is_terminal() {
-        return ProgressBar::hidden();
-    }
-    let pb = ProgressBar::new(len);
-    if let Ok(style) =
-        ProgressStyle::with_template("simulating [{bar:40}] {pos}/{len} steps ({eta})")
-    {
-        pb.set_style(style.progress_chars("=> "));
-    }
-    pb
+    /// Write the dataset even when the simulated machine left the physical regime
+    /// (cables below `tension_min` or above `tension_max`, platform off its commanded
+    /// branch or drifted from the command; docs/simulator.md, "Physical sanity").
+    #[arg(long)]
+    pub allow_unphysical: bool,
 }
 
 /// Runs the subcommand. The error is one line: what, where, how to fix.
 pub fn run(args: &SimulateArgs) -> Result<(), String> {
+    // Inputs and outputs checked before any work (docs/cli.md, "Outputs").
+    let mut outputs = crate::io::Outputs::new();
+    outputs
+        .input(&args.robot)
+        .input(&args.scenario)
+        .input(&args.trajectory);
+    outputs.output(&args.output)?;
+    if let Some(tp) = &args.truth {
+        outputs.output(tp)?;
+    }
     let robot = Robot::load(&args.robot).map_err(|e| e.to_string())?;
     let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let traj = TrajectorySource::load(&args.trajectory).map_err(|e| e.to_string())?;
@@ -60,23 +60,60 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     let steps = traj
         .steps(&robot, args.samples)
         .map_err(|e| e.to_string())?;
-    let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| e.to_string())?;
-    let pb = bar(steps.len() as u64);
+    // The scenario's effects against the robot first: their errors carry the
+    // scenario file's line and column.
+    scenario.perturbations(&robot).map_err(|e| e.to_string())?;
+    // Then homing: its errors name the scenario file when they are about the
+    // scenario, else the robot file (the machine the robot file describes).
+    let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| {
+        if e.location.starts_with(&scenario.source) {
+            e.to_string()
+        } else {
+            format!("{}: {e}", args.robot.display())
+        }
+    })?;
+    let pb = crate::progress::bar(steps.len() as u64, "simulating");
     let label = args.trajectory.display().to_string();
     let ds = sim
         .run(&steps, &label, &mut |done, _| pb.set_position(done as u64))
         .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     let out = &args.output;
-    let file = std::fs::File::create(out)
-        .map_err(|e| format!("{}: cannot create the dataset file: {e}; fix: check the directory exists and is writable", out.display()))?;
-    let mut w = BufWriter::new(file);
-    ds.write_csv(&mut w).and_then(|_| w.flush()).map_err(|e| {
-        format!(
-            "{}: cannot write the dataset: {e}; fix: check the disk space and permissions",
-            out.display()
-        )
-    })?;
+    let (Some(first), Some(last)) = (ds.rows.first(), ds.rows.last()) else {
+        return Err(format!(
+            "{label}: the trajectory recorded no sample, so the dataset would be empty; fix: give a trajectory with at least one recorded sample"
+        ));
+    };
+    let sanity = sim.sanity();
+    let summary = format!(
+        "simulated {} samples over {:.3} s (t = {:.3} .. {:.3} s); {}",
+        ds.rows.len(),
+        last.t - first.t,
+        first.t,
+        last.t,
+        sanity.summary()
+    );
+    if !sanity.is_clean() {
+        if !args.allow_unphysical {
+            return Err(format!(
+                "{label}: the simulated machine left the physical regime ({}), so {} was not written; fix: keep the trajectory inside the static workspace or remove the effect that pushes it out (docs/simulator.md, \"Physical sanity\"), or pass --allow-unphysical to write it anyway",
+                sanity.summary(),
+                out.display()
+            ));
+        }
+        eprintln!(
+            "warning: writing a dataset whose machine left the physical regime (--allow-unphysical)"
+        );
+    }
+    outln!("{summary}");
+    if let Some((row, col, v)) = ds.first_non_finite() {
+        return Err(format!(
+            "{}: row {row} (line {}), column `{col}`: the simulated value {v} is not finite, so the dataset was not written; fix: keep the scenario's effect magnitudes within the plausible ranges of docs/effects.md",
+            out.display(),
+            row + 1
+        ));
+    }
+    outputs.stage_with(out, |w| ds.write_csv(w))?;
     if let Some(tp) = &args.truth {
         let truth = Truth {
             robot: robot.name.clone(),
@@ -90,8 +127,13 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
         let text = truth
             .to_toml()
             .map_err(|e| format!("{}: {e}; fix: report this as a bug", tp.display()))?;
-        std::fs::write(tp, text)
-            .map_err(|e| format!("{}: cannot write the truth file: {e}; fix: check the directory exists and is writable", tp.display()))?;
+        outputs.stage(tp, text)?;
+    }
+    // Every output written to its temporary file: now all renamed into place.
+    outputs.commit()?;
+    outln!("wrote {}", out.display());
+    if let Some(tp) = &args.truth {
+        outln!("wrote {}", tp.display());
     }
     Ok(())
 }

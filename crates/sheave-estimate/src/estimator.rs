@@ -9,9 +9,11 @@ use crate::effect_model::{EffectModel, NoTheta, Prepared, RowEffects};
 use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use serde::Serialize;
 use sheave_model::{CableState, Pose, PoseVector, Robot, wrap_angle};
 use std::time::Instant;
+
+pub use crate::quality::{Diagnostics, Implausible, SIGMA_LIMITS, Summary};
+use crate::quality::{POSE_NAMES, diagnostics_of};
 
 /// Built-in or user channel, with its residual kind, resolved once per estimator.
 #[derive(Clone, Copy, Debug)]
@@ -110,83 +112,16 @@ pub struct SampleEstimate {
     /// With tension-driven effects on: some cable's tension was missing, slack or
     /// negative at this sample, so its corrections were off (`docs/effects.md`).
     pub tension_fallback: bool,
-}
-
-/// Figures over a run, as `sheave estimate` prints them (SI units; times in us).
-#[derive(Clone, Debug, Default, PartialEq, Serialize)]
-pub struct Summary {
-    /// Samples estimated.
-    pub samples: usize,
-    /// Fraction of samples whose solve converged.
-    pub converged: f64,
-    /// Mean position error (m) over the samples with ground truth.
-    pub pos_err_mean: Option<f64>,
-    /// Max position error (m).
-    pub pos_err_max: Option<f64>,
-    /// Mean orientation error (rad).
-    pub ori_err_mean: Option<f64>,
-    /// Max orientation error (rad).
-    pub ori_err_max: Option<f64>,
-    /// Mean iterations.
-    pub iter_mean: f64,
-    /// Max iterations.
-    pub iter_max: u32,
-    /// Mean solve time (us).
-    pub time_mean_us: f64,
-    /// Max solve time (us).
-    pub time_max_us: f64,
-    /// Samples with a complete ground-truth pose (the error figures are over these).
-    pub gt_samples: usize,
-    /// Samples whose tension-driven effect corrections were off for some cable
-    /// (missing, slack or negative tension; 0 without such effects).
-    pub slack_tension_samples: usize,
-    /// Failed solves by status name.
-    pub failures: std::collections::BTreeMap<String, usize>,
-}
-
-impl Summary {
-    /// Summarises per-sample estimates.
-    pub fn of(est: &[SampleEstimate]) -> Summary {
-        let n = est.len();
-        if n == 0 {
-            return Summary::default();
-        }
-        let nf = n as f64;
-        let mean_max = |f: &dyn Fn(&SampleEstimate) -> Option<f64>| {
-            let v: Vec<f64> = est.iter().filter_map(f).collect();
-            if v.is_empty() {
-                (None, None)
-            } else {
-                (
-                    Some(v.iter().sum::<f64>() / v.len() as f64),
-                    Some(v.iter().cloned().fold(0.0, f64::max)),
-                )
-            }
-        };
-        let (pm, px) = mean_max(&|e| e.position_error);
-        let (om, ox) = mean_max(&|e| e.orientation_error);
-        let mut failures = std::collections::BTreeMap::new();
-        for e in est.iter().filter(|e| !e.report.status.converged()) {
-            *failures
-                .entry(e.report.status.name().to_string())
-                .or_insert(0) += 1;
-        }
-        Summary {
-            samples: n,
-            converged: est.iter().filter(|e| e.report.status.converged()).count() as f64 / nf,
-            pos_err_mean: pm,
-            pos_err_max: px,
-            ori_err_mean: om,
-            ori_err_max: ox,
-            iter_mean: est.iter().map(|e| e.report.iterations as f64).sum::<f64>() / nf,
-            iter_max: est.iter().map(|e| e.report.iterations).max().unwrap_or(0),
-            time_mean_us: est.iter().map(|e| e.time_ns as f64).sum::<f64>() / nf / 1e3,
-            time_max_us: est.iter().map(|e| e.time_ns).max().unwrap_or(0) as f64 / 1e3,
-            gt_samples: est.iter().filter(|e| e.position_error.is_some()).count(),
-            slack_tension_samples: est.iter().filter(|e| e.tension_fallback).count(),
-            failures,
-        }
-    }
+    /// Channels whose tension-dependent weight was set to zero at this sample because
+    /// their tension cell was empty, zero or negative (a slack cable's length says
+    /// little; docs/estimation.md, "Slack and missing tensions").
+    pub slack_channels: u32,
+    /// Why a converged solve is still not a good estimate, if it is not one
+    /// (docs/estimation.md, "Implausible estimates").
+    pub implausible: Option<Implausible>,
+    /// The pose covariance and observability at the solution, when the estimator was
+    /// asked for diagnostics ([`Estimator::with_diagnostics`]).
+    pub diagnostics: Option<Diagnostics>,
 }
 
 /// Estimates platform poses from measurements.
@@ -214,6 +149,27 @@ pub struct Estimator<S: Solver = AnySolver> {
     effects: Option<EffectModel>,
     /// Start of each segment.
     pub initial: InitialGuess,
+    /// Compute [`Diagnostics`] and whitened residuals after every solve.
+    diagnostics: bool,
+    /// The limits of a well-determined pose (m, rad), [`SIGMA_LIMITS`] by default.
+    pub sigma_limits: [f64; 2],
+    /// The box a plausible pose lies in ([`Implausible::OutsideFrame`]): lower and
+    /// upper corners (m).
+    frame_box: [Vector3<f64>; 2],
+}
+
+/// The box of the frame anchors and the home position, grown by its largest side on
+/// every side ([`Implausible::OutsideFrame`]).
+fn frame_box(robot: &Robot) -> [Vector3<f64>; 2] {
+    let mut lo = robot.home.position;
+    let mut hi = lo;
+    for c in &robot.cables {
+        let d = c.anchor.entry_point();
+        lo = lo.inf(&d);
+        hi = hi.sup(&d);
+    }
+    let grow = (hi - lo).max();
+    [lo.add_scalar(-grow), hi.add_scalar(grow)]
 }
 
 impl Estimator<AnySolver> {
@@ -234,6 +190,7 @@ impl<S: Solver> Estimator<S> {
                 kind: s.channel.residual_kind(),
             })
             .collect();
+        let frame_box = frame_box(&robot);
         Estimator {
             robot,
             set,
@@ -241,7 +198,65 @@ impl<S: Solver> Estimator<S> {
             solver,
             effects: None,
             initial: InitialGuess::CommandOrHome,
+            diagnostics: false,
+            sigma_limits: SIGMA_LIMITS,
+            frame_box,
         }
+    }
+
+    /// The same estimator computing, after every solve of [`Estimator::estimate`],
+    /// the pose covariance at the solution and the whitened residuals
+    /// ([`Diagnostics`], [`Estimator::estimate_with_residuals`]); one more evaluation per sample, the
+    /// solve itself is unchanged.
+    pub fn with_diagnostics(mut self, on: bool) -> Self {
+        self.diagnostics = on;
+        self
+    }
+
+    /// Whether a converged pose is plausible for this robot.
+    pub fn plausibility(&self, x: &PoseVector) -> Option<Implausible> {
+        let [lo, hi] = &self.frame_box;
+        let inside = (0..3).all(|k| x[k] >= lo[k] && x[k] <= hi[k]);
+        (!inside).then_some(Implausible::OutsideFrame)
+    }
+
+    /// The covariance figures and whitened residuals (`r_i sqrt(w_i)`, into
+    /// `whitened`, one per channel) at pose `x` with the measurements in `ws`. Not
+    /// allocation-free (an eigen-decomposition); meant for after a solve.
+    pub fn diagnose_in(
+        &self,
+        ws: &mut Workspace,
+        x: &PoseVector,
+        whitened: &mut [f64],
+    ) -> Result<Diagnostics, EvalError> {
+        let (robot, effects) = match &self.effects {
+            Some(m) => (m.robot(), Some((m, &ws.effects))),
+            None => (&self.robot, None),
+        };
+        let mut p = SampleProblem {
+            robot,
+            set: &self.set,
+            compiled: &self.compiled,
+            z: &ws.z,
+            w: &ws.w,
+            tol: &ws.tol,
+            cache: &mut ws.cache,
+            effects,
+        };
+        let mut h = nalgebra::Matrix6::<f64>::zeros();
+        let mut chi2 = 0.0;
+        let mut k = 0;
+        p.evaluate(x, |r: Residual| {
+            let j = nalgebra::Vector6::from_row_slice(&r.row);
+            h += r.weight * j * j.transpose();
+            let wr = r.value * r.weight.sqrt();
+            chi2 += wr * wr;
+            if let Some(slot) = whitened.get_mut(k) {
+                *slot = wr;
+            }
+            k += 1;
+        })?;
+        Ok(diagnostics_of(&h, chi2, self.sigma_limits))
     }
 
     /// The same estimator with the effect model `model` added to its predictions
@@ -347,7 +362,9 @@ impl<S: Solver> Estimator<S> {
         cols: &[Columns],
         ws: &mut Workspace,
         prepared: Option<&Prepared>,
-    ) -> Result<(), DatasetError> {
+    ) -> Result<(u32, bool), DatasetError> {
+        let mut slack = 0;
+        let mut impossible = false;
         let value = |col: usize| match prepared {
             Some(p) => p.value(data, row, col),
             None => data.value(row, col),
@@ -355,8 +372,14 @@ impl<S: Solver> Estimator<S> {
         if let Some(p) = prepared {
             p.fill(row, &mut ws.effects);
         }
-        for (k, (c, s)) in cols.iter().zip(&self.set.specs).enumerate() {
+        for (k, ((c, s), comp)) in cols
+            .iter()
+            .zip(&self.set.specs)
+            .zip(&self.compiled)
+            .enumerate()
+        {
             let z = value(c.measurement);
+            impossible |= matches!(comp.builtin, Some(Builtin::CableLength(_))) && z <= 0.0;
             if z.is_nan() {
                 return Err(data.error_at(
                     row,
@@ -368,32 +391,29 @@ impl<S: Solver> Estimator<S> {
                     "fill the cell, or drop the channel from the error-model file",
                 ));
             }
-            let aux = match c.aux {
-                Some(a) => {
-                    let v = value(a);
-                    if v.is_nan() {
-                        return Err(data.error_at(
-                            row,
-                            Some(a),
-                            format!(
-                                "the tension is empty, but the error model of `{}` needs it",
-                                s.channel.label()
-                            ),
-                            "fill the cell, or use a constant error model",
-                        ));
-                    }
-                    Some(v)
+            // An empty, zero or negative tension (a slack cable, or a load cell below
+            // its offset) gives the channels that read it weight zero: the sample is
+            // estimated from the others (docs/estimation.md, "Slack and missing
+            // tensions").
+            let (w, t) = match c.aux.map(value) {
+                Some(tau) if tau.is_nan() || tau <= 0.0 => {
+                    slack += 1;
+                    (0.0, f64::INFINITY)
                 }
-                None => None,
+                aux => s.error.weight_and_tolerance(aux).map_err(|e| {
+                    data.error_at(
+                        row,
+                        c.aux.or(Some(c.measurement)),
+                        format!("channel `{}`: {e}", s.channel.label()),
+                        "correct the error model so that it gives a positive, finite error over the logged tensions (docs/error-models.md)",
+                    )
+                })?,
             };
-            let (w, t) = s.error.weight_and_tolerance(aux).map_err(|e| {
-                data.error_at(row, c.aux.or(Some(c.measurement)), format!("channel `{}`: {e}", s.channel.label()), "drop slack-cable samples, or use a linear or constant error model that is defined at zero tension")
-            })?;
             ws.z[k] = z;
             ws.w[k] = w;
             ws.tol[k] = t;
         }
-        Ok(())
+        Ok((slack, impossible))
     }
 
     fn initial_pose(&self, data: &Dataset, row: usize) -> PoseVector {
@@ -401,7 +421,7 @@ impl<S: Solver> Estimator<S> {
             InitialGuess::Pose(p) => p.to_vector(),
             InitialGuess::CommandOrHome => {
                 let mut x = self.robot.home.to_vector();
-                for (k, n) in ["x", "y", "z", "roll", "pitch", "yaw"].iter().enumerate() {
+                for (k, n) in POSE_NAMES.iter().enumerate() {
                     if let Some(c) = data.column(&format!("cmd_{n}")) {
                         let v = data.value(row, c);
                         if v.is_finite() {
@@ -425,28 +445,73 @@ impl<S: Solver> Estimator<S> {
         data: &Dataset,
         progress: &(dyn Fn(u64) + Sync),
     ) -> Result<Vec<SampleEstimate>, DatasetError> {
+        Ok(self.run(data, progress, false)?.0)
+    }
+
+    /// As [`Estimator::estimate_with_progress`], also returning the whitened
+    /// residuals `r_i sqrt(w_i)` at each solution, row-major (sample by sample, one
+    /// per channel in residual order); empty unless diagnostics are on
+    /// ([`Estimator::with_diagnostics`]). A sample whose solve failed before a first
+    /// evaluation has no residuals: its entries are NaN.
+    pub fn estimate_with_residuals(
+        &self,
+        data: &Dataset,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError> {
+        self.run(data, progress, self.diagnostics)
+    }
+
+    fn run(
+        &self,
+        data: &Dataset,
+        progress: &(dyn Fn(u64) + Sync),
+        keep_residuals: bool,
+    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError> {
         let cols = self.columns(data)?;
+        data.check_columns(&self.robot, &self.set)?;
         let prepared = self.effects.as_ref().map(|m| m.prepare(data)).transpose()?;
         let prepared = prepared.as_ref();
         let uses_tensions = self.effects.as_ref().is_some_and(|m| m.uses_tensions());
         let gt = data.pose_columns("gt_");
         let segments = data.segments();
-        let parts: Vec<Result<Vec<SampleEstimate>, DatasetError>> = segments
+        let m = self.set.specs.len();
+        type Part = Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError>;
+        let parts: Vec<Part> = segments
             .par_iter()
             .map(|seg| {
                 let mut ws = self.workspace();
                 let mut out = Vec::with_capacity(seg.len());
+                let mut residuals = Vec::new();
+                let mut whitened = vec![f64::NAN; m];
                 let mut x = self.initial_pose(data, seg.start);
                 for row in seg.clone() {
-                    self.load_row(data, row, &cols, &mut ws, prepared)?;
+                    let (slack_channels, impossible) =
+                        self.load_row(data, row, &cols, &mut ws, prepared)?;
                     let t0 = Instant::now();
                     let report = self.solve_in(&mut ws, &x);
                     let time_ns = t0.elapsed().as_nanos() as u64;
-                    // Warm start from the last good estimate; a failed solve does not
-                    // poison the next sample.
-                    if report.status.converged() {
+                    let implausible = if !report.status.converged() {
+                        None
+                    } else if impossible {
+                        Some(Implausible::ImpossibleReading)
+                    } else {
+                        self.plausibility(&report.pose)
+                    };
+                    // Warm start from the last good estimate; a failed or implausible
+                    // solve does not poison the next sample.
+                    if report.status.converged() && implausible.is_none() {
                         x = report.pose;
                     }
+                    let diagnostics = if self.diagnostics {
+                        whitened.iter_mut().for_each(|v| *v = f64::NAN);
+                        let d = self.diagnose_in(&mut ws, &report.pose, &mut whitened).ok();
+                        if keep_residuals {
+                            residuals.extend_from_slice(&whitened);
+                        }
+                        d
+                    } else {
+                        None
+                    };
                     let (pe, oe) = match gt {
                         Some(g) => {
                             let gv = PoseVector::from_fn(|k, _| match prepared {
@@ -470,20 +535,26 @@ impl<S: Solver> Estimator<S> {
                         orientation_error: oe,
                         tension_fallback: uses_tensions
                             && ws.effects.cables.iter().any(|c| !c.usable),
+                        slack_channels,
+                        implausible,
+                        diagnostics,
                     });
                     if out.len() % 256 == 0 {
                         progress(256);
                     }
                 }
                 progress((out.len() % 256) as u64);
-                Ok(out)
+                Ok((out, residuals))
             })
             .collect();
         let mut all = Vec::with_capacity(data.len());
+        let mut res = Vec::new();
         for p in parts {
-            all.extend(p?);
+            let (e, r) = p?;
+            all.extend(e);
+            res.extend(r);
         }
-        Ok(all)
+        Ok((all, res))
     }
 }
 
