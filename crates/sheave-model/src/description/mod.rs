@@ -55,7 +55,7 @@ mod schema;
 mod text;
 
 pub use cables::SAME_POINT;
-pub use text::{MAX_TEXT_BYTES, ReadTextError, read_text};
+pub use text::{ECHO_CHARS, MAX_TEXT_BYTES, ReadTextError, echo_cell, read_text};
 
 use crate::robot::Robot;
 use checker::Checker;

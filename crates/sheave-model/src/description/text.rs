@@ -82,3 +82,32 @@ pub fn read_text(path: &Path) -> Result<String, ReadTextError> {
         }
     })
 }
+
+/// At most this many characters of a file's text are echoed in an error message.
+pub const ECHO_CHARS: usize = 40;
+
+/// A cell or value as an error message echoes it, on one line (control characters
+/// such as a quoted newline escaped): whole when short, else its first
+/// [`ECHO_CHARS`] characters and its length in bytes.
+///
+/// ```
+/// use sheave_model::description::echo_cell;
+/// assert_eq!(echo_cell("1.5"), "1.5");
+/// assert_eq!(echo_cell("2\n3"), "2\\n3");
+/// assert_eq!(echo_cell(&"9".repeat(5000)), format!("{}... (5000 bytes)", "9".repeat(40)));
+/// ```
+pub fn echo_cell(cell: &str) -> String {
+    let escape = |c: char| -> String {
+        if c.is_control() {
+            c.escape_default().collect()
+        } else {
+            c.to_string()
+        }
+    };
+    if cell.chars().count() <= ECHO_CHARS {
+        cell.chars().map(escape).collect()
+    } else {
+        let head: String = cell.chars().take(ECHO_CHARS).map(escape).collect();
+        format!("{head}... ({} bytes)", cell.len())
+    }
+}
