@@ -1,0 +1,146 @@
+//! Datasets in the CSV format of `docs/datasets.md`: a header row, then one row per
+//! sample; `t` is required and increasing; empty cells are missing values. A cell that
+//! is not a finite number is an error naming the file, row and column.
+
+mod columns;
+mod error;
+mod in_memory;
+mod read;
+
+pub use error::DatasetError;
+
+use std::collections::HashMap;
+
+/// A dataset held in memory, row-major; a missing (empty) cell is NaN.
+#[derive(Clone, Debug)]
+pub struct Dataset {
+    source: String,
+    columns: Vec<String>,
+    index: HashMap<String, usize>,
+    data: Vec<f64>,
+    lines: Vec<usize>,
+    /// 1-based data-row number of each row in its file.
+    rows: Vec<usize>,
+}
+
+impl Dataset {
+    /// Where the data came from.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    /// Column names in file order.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        self.lines.len()
+    }
+
+    /// `true` when there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.lines.is_empty()
+    }
+
+    /// Index of a column.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.index.get(name).copied()
+    }
+
+    /// Row `row` (0-based) as a slice in column order; NaN marks an empty cell.
+    pub fn row(&self, row: usize) -> &[f64] {
+        let n = self.columns.len();
+        &self.data[row * n..(row + 1) * n]
+    }
+
+    /// Value at (row, column index); NaN when empty.
+    pub fn value(&self, row: usize, col: usize) -> f64 {
+        self.data[row * self.columns.len() + col]
+    }
+
+    /// File line of row `row` (0-based), for error messages.
+    pub fn line(&self, row: usize) -> usize {
+        self.lines[row]
+    }
+
+    /// An error about (row, column), located in the file.
+    pub fn error_at(
+        &self,
+        row: usize,
+        col: Option<usize>,
+        message: String,
+        hint: &str,
+    ) -> DatasetError {
+        DatasetError {
+            file: self.source.clone(),
+            line: self.lines.get(row).copied().unwrap_or(0),
+            row: self.rows.get(row).copied(),
+            column: col.map(|c| self.columns[c].clone()),
+            message,
+            hint: hint.to_string(),
+        }
+    }
+
+    /// An error about a missing column.
+    pub fn missing_column(&self, name: &str, needed_by: &str) -> DatasetError {
+        DatasetError {
+            file: self.source.clone(),
+            line: 1,
+            row: None,
+            column: Some(name.to_string()),
+            message: format!("the column is missing, and {needed_by} needs it"),
+            hint: format!(
+                "add a `{name}` column (docs/datasets.md lists the dataset columns), or remove what needs it"
+            ),
+        }
+    }
+
+    /// A dataset of the rows `rows` (in the order given), with their file lines kept
+    /// for error messages; `source` names it.
+    pub fn select(&self, rows: &[usize], source: &str) -> Dataset {
+        let n = self.columns.len();
+        let mut data = Vec::with_capacity(rows.len() * n);
+        let mut lines = Vec::with_capacity(rows.len());
+        let mut numbers = Vec::with_capacity(rows.len());
+        for &r in rows {
+            data.extend_from_slice(self.row(r));
+            lines.push(self.lines[r]);
+            numbers.push(self.rows[r]);
+        }
+        Dataset {
+            source: source.to_string(),
+            columns: self.columns.clone(),
+            index: self.index.clone(),
+            data,
+            lines,
+            rows: numbers,
+        }
+    }
+
+    /// `segment` column), as row ranges.
+    pub fn segments(&self) -> Vec<std::ops::Range<usize>> {
+        let Some(c) = self.column("segment") else {
+            let whole = 0..self.len();
+            return if self.is_empty() {
+                Vec::new()
+            } else {
+                std::iter::once(whole).collect()
+            };
+        };
+        let mut out = Vec::new();
+        let mut start = 0;
+        for r in 1..self.len() {
+            let (a, b) = (self.value(r - 1, c), self.value(r, c));
+            if !(a == b || (a.is_nan() && b.is_nan())) {
+                out.push(start..r);
+                start = r;
+            }
+        }
+        if !self.is_empty() {
+            out.push(start..self.len());
+        }
+        out
+    }
+}

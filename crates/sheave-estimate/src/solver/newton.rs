@@ -1,0 +1,132 @@
+//! The Newton step: the `L D L^T` factorisation of the packed normal matrix and the
+//! two triangular solves, optionally with a Levenberg-Marquardt damping.
+
+use super::packed;
+
+/// The step `-H^-1 g` by the factorisation `H = L D L^T` (`L` unit lower triangular)
+/// of the packed symmetric `h`; `None` when a pivot `D_jj` is not positive (`h` is not
+/// positive definite, or not finite): the criterion of nalgebra's `Cholesky::new`,
+/// whose squared diagonal these pivots are. Unlike Cholesky it takes no square root,
+/// and the only division of each column is the one its successors wait for: the
+/// factorisation lies on the solve's critical path (docs/estimation.md, "Performance").
+#[inline]
+pub(crate) fn newton_step(h: &[f64; 21], g: &[f64; 6]) -> Option<[f64; 6]> {
+    damped_newton_step::<false>(h, &[0.0; 6], g)
+}
+
+/// The step of [`newton_step`] for `H + diag(damping)` when `DAMPED` (Levenberg-
+/// Marquardt), without copying `H`: each pivot adds its damping as it is read.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+pub(crate) fn damped_newton_step<const DAMPED: bool>(
+    h: &[f64; 21],
+    damping: &[f64; 6],
+    g: &[f64; 6],
+) -> Option<[f64; 6]> {
+    // l[i][k] = L_ik and ld[i][k] = L_ik D_kk, k < i; inv[j] = 1 / D_jj.
+    let mut l = [[0.0_f64; 6]; 6];
+    let mut ld = [[0.0_f64; 6]; 6];
+    let mut inv = [0.0_f64; 6];
+    let mut pivots_positive = true;
+    unroll6!(jc => {
+        let mut d = if DAMPED {
+            h[packed(jc, jc)] + damping[jc]
+        } else {
+            h[packed(jc, jc)]
+        };
+        for k in 0..jc {
+            d -= l[jc][k] * ld[jc][k];
+        }
+        pivots_positive &= d > 0.0;
+        inv[jc] = 1.0 / d;
+        for i in jc + 1..6 {
+            let mut v = h[packed(jc, i)];
+            for k in 0..jc {
+                v -= l[i][k] * ld[jc][k];
+            }
+            ld[i][jc] = v;
+            l[i][jc] = v * inv[jc];
+        }
+    });
+    // One test at the end: a non-positive pivot makes every later value meaningless,
+    // and the step is discarded.
+    if !pivots_positive {
+        return None;
+    }
+    // L y = g, then D L^T z = y; the step is -z.
+    let mut y = [0.0_f64; 6];
+    unroll6!(i => {
+        let mut v = g[i];
+        for k in 0..i {
+            v -= l[i][k] * y[k];
+        }
+        y[i] = v;
+    });
+    unroll6!(ir => {
+        let i = 5 - ir;
+        let mut v = y[i] * inv[i];
+        for k in i + 1..6 {
+            v -= l[k][i] * y[k];
+        }
+        y[i] = v;
+    });
+    Some(y.map(|v| -v))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Matrix6, Vector6};
+
+    fn packed_of(m: &Matrix6<f64>) -> [f64; 21] {
+        let mut h = [0.0; 21];
+        for a in 0..6 {
+            for b in a..6 {
+                h[packed(a, b)] = m[(a, b)];
+            }
+        }
+        h
+    }
+
+    #[test]
+    fn newton_step_agrees_with_nalgebra_cholesky() {
+        // Badly scaled positive definite matrices, as J^T W J is (m and rad columns).
+        for seed in 0..50_u32 {
+            // sin of a non-linear index: full rank (sin of a linear one has rank 2).
+            let f = |a: usize, b: usize| {
+                ((seed as f64 + 1.3) * (a * a * 13 + b * b * b * 7 + a * b * 5 + 1) as f64).sin()
+            };
+            let j = nalgebra::SMatrix::<f64, 11, 6>::from_fn(|r, c| {
+                f(r, c) * [1e3, 1e3, 1e3, 1.0, 1.0, 1e-2][c]
+            });
+            let m = j.transpose() * j;
+            let g = Vector6::from_fn(|a, _| f(a, 9));
+            let want = -m.cholesky().expect("positive definite").solve(&g);
+            let got = newton_step(&packed_of(&m), &[g[0], g[1], g[2], g[3], g[4], g[5]])
+                .expect("positive definite");
+            for k in 0..6 {
+                assert!(
+                    (got[k] - want[k]).abs() <= 1e-9 * want.amax(),
+                    "seed {seed}: {got:?} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn newton_step_refuses_what_cholesky_refuses() {
+        let mut m = Matrix6::<f64>::identity();
+        m[(4, 4)] = 0.0;
+        assert!(newton_step(&packed_of(&m), &[1.0; 6]).is_none());
+        m[(4, 4)] = -1.0;
+        assert!(newton_step(&packed_of(&m), &[1.0; 6]).is_none());
+        m[(4, 4)] = f64::NAN;
+        assert!(newton_step(&packed_of(&m), &[1.0; 6]).is_none());
+        // Rank 5: the last pivot cancels to zero, for nalgebra too.
+        let mut r5 = Matrix6::<f64>::identity();
+        r5[(4, 5)] = 1.0;
+        r5[(5, 4)] = 1.0;
+        assert!(r5.cholesky().is_none());
+        assert!(newton_step(&packed_of(&r5), &[1.0; 6]).is_none());
+    }
+}
