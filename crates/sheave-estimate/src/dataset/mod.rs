@@ -119,6 +119,7 @@ impl Dataset {
         }
     }
 
+    /// Contiguous runs of rows with the same `segment` id (one run when there is no
     /// `segment` column), as row ranges.
     pub fn segments(&self) -> Vec<std::ops::Range<usize>> {
         let Some(c) = self.column("segment") else {
