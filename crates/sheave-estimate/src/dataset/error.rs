@@ -1,5 +1,5 @@
 //! The located error of a dataset (file, line, row, column, what is wrong, how to
-//! fix it) and the echo of a cell in its message.
+//! fix it).
 
 use std::fmt;
 
@@ -43,24 +43,6 @@ impl fmt::Display for DatasetError {
 
 impl std::error::Error for DatasetError {}
 
-/// At most this many characters of a cell are echoed in an error message.
-const ECHO_CHARS: usize = 40;
-
-/// A cell as echoed in an error message, on one line (control characters such as a
-/// quoted newline escaped): whole when short, else its first [`ECHO_CHARS`]
-/// characters and its length.
-pub(super) fn echo(cell: &str) -> String {
-    let escape = |c: char| -> String {
-        if c.is_control() {
-            c.escape_default().collect()
-        } else {
-            c.to_string()
-        }
-    };
-    if cell.chars().count() <= ECHO_CHARS {
-        cell.chars().map(escape).collect()
-    } else {
-        let head: String = cell.chars().take(ECHO_CHARS).map(escape).collect();
-        format!("{head}... ({} bytes)", cell.len())
-    }
-}
+/// A cell as echoed in an error message: the one rule of
+/// [`sheave_model::description::echo_cell`].
+pub(super) use sheave_model::description::echo_cell as echo;
