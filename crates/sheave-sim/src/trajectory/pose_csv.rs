@@ -3,6 +3,7 @@
 use super::{MAX_CSV_BYTES, Step};
 use crate::error::SimError;
 use crate::simulator::{MEMORY_LIMIT, bytes_per_sample, check_memory};
+use sheave_model::description::echo_cell;
 use sheave_model::{PoseVector, Robot};
 use std::path::Path;
 
@@ -115,7 +116,7 @@ pub(super) fn read_csv_poses(
                 .ok_or_else(|| {
                     SimError::new(
                         format!("{file}: row {row}, column `{name}`"),
-                        format!("`{s}` is not a finite number"),
+                        format!("`{}` is not a finite number", echo_cell(s)),
                         "give a finite number in SI units",
                     )
                 })
@@ -142,7 +143,7 @@ pub(super) fn read_csv_poses(
                 s.parse::<i64>().map_err(|_| {
                     SimError::new(
                         format!("{file}: row {row}, column `segment`"),
-                        format!("`{s}` is not an integer"),
+                        format!("`{}` is not an integer", echo_cell(s)),
                         "give an integer segment id",
                     )
                 })?
