@@ -153,23 +153,9 @@ pub struct Estimator<S: Solver = AnySolver> {
     diagnostics: bool,
     /// The limits of a well-determined pose (m, rad), [`SIGMA_LIMITS`] by default.
     pub sigma_limits: [f64; 2],
-    /// The box a plausible pose lies in ([`Implausible::OutsideFrame`]): lower and
-    /// upper corners (m).
+    /// The box a plausible pose lies in ([`Implausible::OutsideFrame`],
+    /// [`Robot::plausible_region`]): lower and upper corners (m).
     frame_box: [Vector3<f64>; 2],
-}
-
-/// The box of the frame anchors and the home position, grown by its largest side on
-/// every side ([`Implausible::OutsideFrame`]).
-fn frame_box(robot: &Robot) -> [Vector3<f64>; 2] {
-    let mut lo = robot.home.position;
-    let mut hi = lo;
-    for c in &robot.cables {
-        let d = c.anchor.entry_point();
-        lo = lo.inf(&d);
-        hi = hi.sup(&d);
-    }
-    let grow = (hi - lo).max();
-    [lo.add_scalar(-grow), hi.add_scalar(grow)]
 }
 
 impl Estimator<AnySolver> {
@@ -190,7 +176,7 @@ impl<S: Solver> Estimator<S> {
                 kind: s.channel.residual_kind(),
             })
             .collect();
-        let frame_box = frame_box(&robot);
+        let frame_box = robot.plausible_region();
         Estimator {
             robot,
             set,

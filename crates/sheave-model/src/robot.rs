@@ -201,6 +201,24 @@ pub struct Robot {
 }
 
 impl Robot {
+    /// The region a pose of this robot can plausibly lie in, as the lower and upper
+    /// corners of an axis-aligned box (m): the box of the frame anchors' entry points
+    /// and the home position, grown by its largest side on every side. Assumed: a
+    /// platform farther from its frame than the frame's own size is not a pose of
+    /// this robot (a wrong file, a wrong unit, a diverged solve). The estimator flags
+    /// estimates outside it; trajectories are refused when they leave it.
+    pub fn plausible_region(&self) -> [Vector3<f64>; 2] {
+        let mut lo = self.home.position;
+        let mut hi = lo;
+        for c in &self.cables {
+            let d = c.anchor.entry_point();
+            lo = lo.inf(&d);
+            hi = hi.sup(&d);
+        }
+        let grow = (hi - lo).max();
+        [lo.add_scalar(-grow), hi.add_scalar(grow)]
+    }
+
     /// The robot's class, from its cable count against the platform's six DoF.
     pub fn class(&self) -> RobotClass {
         match self.cables.len() {

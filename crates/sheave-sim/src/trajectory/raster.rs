@@ -111,6 +111,18 @@ pub(super) fn raster_points(r: &Raster, robot: &Robot) -> Result<Vec<PoseVector>
     if vals.iter().any(|v| !v.is_finite()) {
         return Err("raster bounds must be finite".into());
     }
+    // A raster beyond the robot's plausible region is a wrong number or unit, and its
+    // statics (the balanced yaw) would only fail slowly, point by point.
+    let [lo, hi] = robot.plausible_region();
+    let ranges: [(&str, &[f64]); 3] = [("x", &r.x), ("y", &r.y), ("z", &r.z)];
+    for (k, (name, range)) in ranges.into_iter().enumerate() {
+        if let Some(v) = range.iter().find(|v| **v < lo[k] || **v > hi[k]) {
+            return Err(format!(
+                "raster `{name}` = {v} m lies outside the robot's plausible region ({name} within {:.3} .. {:.3} m: the frame anchors' box grown by its size); give coordinates of the robot's workspace in metres",
+                lo[k], hi[k]
+            ));
+        }
+    }
     // Bound the work and memory before expanding (the counts in f64: `lines` may be
     // near usize::MAX).
     let lines = r.lines as f64 * r.z.len() as f64 * r.yaw.len() as f64;
