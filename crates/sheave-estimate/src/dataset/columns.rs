@@ -2,6 +2,7 @@
 //! knows, and the pose column groups.
 
 use super::{Dataset, DatasetError};
+use std::collections::HashMap;
 
 impl Dataset {
     /// Checks that every column is one the dataset format knows for `robot`
@@ -15,7 +16,7 @@ impl Dataset {
         robot: &sheave_model::Robot,
         set: &crate::ChannelSet,
     ) -> Result<(), DatasetError> {
-        const POSE: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
+        const POSE: [&str; 6] = sheave_model::COORDINATE_NAMES;
         let known = |c: &str| -> bool {
             if matches!(c, "t" | "segment" | "payload" | "roll" | "pitch" | "yaw") {
                 return true;
@@ -64,4 +65,46 @@ impl Dataset {
         }
         Some(out)
     }
+}
+
+/// The column index of a header (for a CSV file, or columns given in memory) and the
+/// position of `t`: every column named, no name twice, `t` present. Errors are on
+/// line 1 of `file`.
+pub(super) fn index_columns(
+    file: &str,
+    columns: &[String],
+) -> Result<(HashMap<String, usize>, usize), DatasetError> {
+    let err = |column: Option<&str>, message: String, hint: &str| DatasetError {
+        file: file.to_string(),
+        line: 1,
+        row: None,
+        column: column.map(str::to_string),
+        message,
+        hint: hint.to_string(),
+    };
+    let mut index = HashMap::new();
+    for (k, c) in columns.iter().enumerate() {
+        if c.is_empty() {
+            return Err(err(
+                None,
+                format!("column {} of the header is unnamed", k + 1),
+                "name every column",
+            ));
+        }
+        if index.insert(c.clone(), k).is_some() {
+            return Err(err(
+                Some(c),
+                "the column appears twice in the header".into(),
+                "keep one column of each name",
+            ));
+        }
+    }
+    let Some(&t_col) = index.get("t") else {
+        return Err(err(
+            Some("t"),
+            "the required time column is missing".into(),
+            "add a `t` column of time stamps in seconds",
+        ));
+    };
+    Ok((index, t_col))
 }

@@ -2,7 +2,6 @@
 //! of the CSV reader.
 
 use super::{Dataset, DatasetError};
-use std::collections::HashMap;
 
 /// Building a dataset from values held in memory (e.g. a simulated run), without a
 /// CSV text round trip.
@@ -30,33 +29,7 @@ impl Dataset {
             hint: hint.to_string(),
         };
         let columns: Vec<String> = columns.iter().map(|c| c.to_string()).collect();
-        let mut index = HashMap::new();
-        for (k, c) in columns.iter().enumerate() {
-            if c.is_empty() {
-                return Err(err(
-                    1,
-                    None,
-                    format!("column {} is unnamed", k + 1),
-                    "name every column",
-                ));
-            }
-            if index.insert(c.clone(), k).is_some() {
-                return Err(err(
-                    1,
-                    Some(c),
-                    "the column appears twice".into(),
-                    "keep one column of each name",
-                ));
-            }
-        }
-        let Some(&t_col) = index.get("t") else {
-            return Err(err(
-                1,
-                Some("t"),
-                "the required time column is missing".into(),
-                "add a `t` column of time stamps in seconds",
-            ));
-        };
+        let (index, t_col) = super::columns::index_columns(source, &columns)?;
         let n = columns.len();
         if !data.len().is_multiple_of(n) {
             return Err(err(

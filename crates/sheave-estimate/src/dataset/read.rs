@@ -2,7 +2,6 @@
 
 use super::error::echo;
 use super::{Dataset, DatasetError};
-use std::collections::HashMap;
 use std::path::Path;
 
 impl Dataset {
@@ -47,33 +46,7 @@ impl Dataset {
             })?
             .clone();
         let columns: Vec<String> = headers.iter().map(str::to_string).collect();
-        let mut index = HashMap::new();
-        for (k, c) in columns.iter().enumerate() {
-            if c.is_empty() {
-                return Err(err(
-                    1,
-                    None,
-                    format!("header column {} is empty", k + 1),
-                    "name every column",
-                ));
-            }
-            if index.insert(c.clone(), k).is_some() {
-                return Err(err(
-                    1,
-                    Some(c),
-                    "the column appears twice in the header".into(),
-                    "keep one column of each name",
-                ));
-            }
-        }
-        let Some(&t_col) = index.get("t") else {
-            return Err(err(
-                1,
-                Some("t"),
-                "the required time column is missing".into(),
-                "add a `t` column of time stamps in seconds",
-            ));
-        };
+        let (index, t_col) = super::columns::index_columns(file, &columns)?;
         let mut data = Vec::new();
         let mut lines = Vec::new();
         let mut last_t = f64::NEG_INFINITY;
