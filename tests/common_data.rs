@@ -13,7 +13,7 @@ pub fn repo(path: &str) -> String {
 
 /// A Lissajous-like path around the home pose, `n` samples.
 pub fn path(robot: &Robot, n: usize, amp: [f64; 6]) -> Vec<Pose> {
-    let h = robot.home.to_vector();
+    let h = robot.home().to_vector();
     (0..n)
         .map(|k| {
             let s = k as f64 / n as f64 * std::f64::consts::TAU;
@@ -42,7 +42,7 @@ pub fn csv(
     let na = Normal::new(0.0, sd_ahrs.max(1e-300)).unwrap();
     let n = robot.cable_count();
     let pulleys = robot
-        .cables
+        .cables()
         .iter()
         .all(|c| c.sensors.swivel_encoder.is_some());
     let mut head = vec!["t".to_string()];

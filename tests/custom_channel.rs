@@ -117,7 +117,7 @@ fn unknown_channel_type_is_located() {
     let robot = Robot::load(repo("robots/irma4u.toml")).unwrap();
     let bad = MODEL.replace("\"altimeter\", mount", "\"altimetre\", mount");
     let e = ChannelSet::from_toml_str(&bad, "custom.toml", &robot).unwrap_err();
-    assert_eq!(e.key, "channel[7].measure");
-    assert_eq!(e.line, 22, "{e}");
+    assert_eq!(e.location.key(), Some("channel[7].measure"));
+    assert_eq!(e.location.line(), Some(22), "{e}");
     assert!(e.message.contains("altimetre"), "{e}");
 }

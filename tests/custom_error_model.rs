@@ -75,6 +75,6 @@ fn invalid_user_parameters_are_reported() {
     let robot = Robot::load(repo("robots/irma4u.toml")).unwrap();
     let bad = model_text().replacen("tau0 = 40.0", "tau0 = -1.0", 1);
     let e = ChannelSet::from_toml_str(&bad, "exp.toml", &robot).unwrap_err();
-    assert_eq!(e.key, "channel[1]");
+    assert_eq!(e.location.key(), Some("channel[1]"));
     assert!(e.message.contains("tau0 > 0"), "{e}");
 }

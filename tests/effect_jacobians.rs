@@ -182,7 +182,7 @@ static ROBOCRANE: LazyLock<Subject> = LazyLock::new(|| Subject {
 });
 
 fn is_pulley(robot: &Robot, k: usize) -> bool {
-    matches!(robot.cables[k].anchor, FrameAnchor::SwivelPulley(_))
+    matches!(robot.cables()[k].anchor, FrameAnchor::SwivelPulley(_))
 }
 
 /// Every built-in channel of the robot.
@@ -267,7 +267,7 @@ impl Subject {
     }
 
     fn pose_strategy(&self) -> impl Strategy<Value = PoseVector> + use<> {
-        let home = self.robot.home.to_vector();
+        let home = self.robot.home().to_vector();
         let half = PoseVector::from_row_slice(&self.half);
         proptest::array::uniform6(-1.0f64..=1.0)
             .prop_map(move |u| home + half.component_mul(&PoseVector::from_row_slice(&u)))
@@ -401,9 +401,9 @@ impl Subject {
     ) {
         reset_worst();
         if let Err(e) = self.run(cases, check) {
-            panic!("{} {what}: {e}", self.robot.name);
+            panic!("{} {what}: {e}", self.robot.name());
         }
-        print_worst(&format!("{} {what}: {cases} cases", self.robot.name));
+        print_worst(&format!("{} {what}: {cases} cases", self.robot.name()));
     }
 }
 
@@ -468,7 +468,7 @@ fn sag_fallback(model: &EffectModel, x: &PoseVector, row: &RowEffects, k: usize)
         return false;
     }
     let frame = sheave::model::PoseFrame::new(x);
-    let Ok((st, off)) = model.robot().cables[k].evaluate(&frame) else {
+    let Ok((st, off)) = model.robot().cables()[k].evaluate(&frame) else {
         return false;
     };
     let d = frame.position + off - st.exit_point;
@@ -917,10 +917,10 @@ macro_rules! robot_suite {
                         check_nominal(&s.robot, &model, &x, &row)?;
                         check_nominal(&s.robot, &model, &x, &RowEffects::new(n))
                     })
-                    .unwrap_or_else(|e| panic!("{}: {e}", s.robot.name));
+                    .unwrap_or_else(|e| panic!("{}: {e}", s.robot.name()));
                 println!(
                     "{}: nominal equals plain on {} poses",
-                    s.robot.name,
+                    s.robot.name(),
                     pose_cases()
                 );
             }
@@ -949,7 +949,7 @@ fn comparison_rejects_sign_flips() {
         };
         // A case where every catenary converges, so that no comparison is skipped.
         let case = loop {
-            let c = s.case_with(s.robot.home.to_vector(), &mut rng, options);
+            let c = s.case_with(s.robot.home().to_vector(), &mut rng, options);
             let row = c.model.prepare(&c.data).unwrap().row(c.sample);
             if (0..s.n()).all(|k| !sag_fallback(&c.model, &c.x, &row, k)) {
                 break c;
@@ -958,7 +958,7 @@ fn comparison_rejects_sign_flips() {
         SKIPPED.with(|c| c.set((0, 0)));
         check_theta(&case).expect("the correct rows pass");
         let (skipped, _) = SKIPPED.with(|c| c.get());
-        assert_eq!(skipped, 0, "{}: comparisons skipped", s.robot.name);
+        assert_eq!(skipped, 0, "{}: comparisons skipped", s.robot.name());
         let model = &case.model;
         let layout = *model.layout();
         let prepared = model.prepare(&case.data).unwrap();
@@ -976,7 +976,7 @@ fn comparison_rejects_sign_flips() {
                     assert!(
                         check_theta_with(&case, Some(&flip)).is_err(),
                         "{} {b:?}: sign flip of {} not caught",
-                        s.robot.name,
+                        s.robot.name(),
                         layout.id(i).name()
                     );
                     caught += 1;
@@ -1121,7 +1121,7 @@ fn creep_compliance_derivative_at_zero() {
         toe: false,
         slack: false,
     };
-    let case = s.case_with(s.robot.home.to_vector(), &mut rng, options);
+    let case = s.case_with(s.robot.home().to_vector(), &mut rng, options);
     let lay = *case.model.layout();
     let mut theta = case.model.theta();
     for i in lay.range(Block::CreepCompliance) {
@@ -1168,7 +1168,7 @@ fn compliance_derivative_at_nominal() {
         toe: false,
         slack: false,
     };
-    let case = s.case_with(s.robot.home.to_vector(), &mut rng, options);
+    let case = s.case_with(s.robot.home().to_vector(), &mut rng, options);
     let lay = *case.model.layout();
     let theta = vec![0.0; lay.len()];
     let mut t0 = theta.clone();
@@ -1217,7 +1217,7 @@ fn every_first_order_derivative_exists_at_nominal() {
             toe: false,
             slack: false,
         };
-        let x = s.robot.home.to_vector() + PoseVector::new(0.05, -0.03, 0.02, 0.03, -0.02, 0.04);
+        let x = s.robot.home().to_vector() + PoseVector::new(0.05, -0.03, 0.02, 0.03, -0.02, 0.04);
         let case = s.case_with(x, &mut rng, options);
         let lay = *case.model.layout();
         let mut t0 = vec![0.0; lay.len()];
@@ -1246,7 +1246,7 @@ fn every_first_order_derivative_exists_at_nominal() {
                 for i in lay.range(blk) {
                     if blk == Block::PulleyRadius
                         && !matches!(
-                            s.robot.cables[lay.id(i).cable.unwrap() - 1].anchor,
+                            s.robot.cables()[lay.id(i).cable.unwrap() - 1].anchor,
                             sheave::model::FrameAnchor::SwivelPulley(_)
                         )
                     {

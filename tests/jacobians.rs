@@ -102,7 +102,7 @@ static ROBOCRANE: LazyLock<Subject> = LazyLock::new(|| Subject {
 
 impl Subject {
     fn pose_strategy(&self) -> impl Strategy<Value = PoseVector> + use<> {
-        let home = self.robot.home.to_vector();
+        let home = self.robot.home().to_vector();
         let half = Vector6::from_row_slice(&self.half);
         proptest::array::uniform6(-1.0f64..=1.0)
             .prop_map(move |u| home + half.component_mul(&Vector6::from_row_slice(&u)))
@@ -126,12 +126,12 @@ impl Subject {
     fn check_all(&self, what: &str, check: impl Fn(&PoseVector) -> Result<(), TestCaseError>) {
         WORST.with(|w| w.set(0.0));
         if let Err(e) = self.run(check) {
-            panic!("{} {what}: {e}", self.robot.name);
+            panic!("{} {what}: {e}", self.robot.name());
         }
         let worst = WORST.with(|w| w.get());
         println!(
             "{} {what}: {} cases, worst |J - J_fd| / tolerance = {worst:.2e}",
-            self.robot.name,
+            self.robot.name(),
             cases()
         );
     }
@@ -175,7 +175,7 @@ fn fail(what: String) -> TestCaseError {
 fn defined_around(robot: &Robot, x: &PoseVector) -> bool {
     let ok = |x: &PoseVector| {
         let f = sheave::model::PoseFrame::new(x);
-        robot.cables.iter().all(|c| c.evaluate(&f).is_ok())
+        robot.cables().iter().all(|c| c.evaluate(&f).is_ok())
     };
     ok(x)
         && (0..6).all(|k| {
@@ -219,7 +219,7 @@ fn check_quantity_with(
     row_of: &dyn Fn(&Cable, &PoseVector) -> Option<[f64; 6]>,
 ) -> Result<(), TestCaseError> {
     prop_assume!(defined_around(robot, x));
-    for cable in &robot.cables {
+    for cable in robot.cables() {
         let is_pulley = matches!(cable.anchor, FrameAnchor::SwivelPulley(_));
         let value = q
             .eval(cable, x)
@@ -269,7 +269,7 @@ fn channels_of(robot: &Robot, kind: &str) -> Vec<Box<dyn Channel>> {
     let cables = 1..=robot.cable_count();
     let pulleys = cables
         .clone()
-        .filter(|&c| matches!(robot.cables[c - 1].anchor, FrameAnchor::SwivelPulley(_)));
+        .filter(|&c| matches!(robot.cables()[c - 1].anchor, FrameAnchor::SwivelPulley(_)));
     match kind {
         "cable_length" => cables
             .map(|cable| Box::new(CableLength { cable }) as Box<dyn Channel>)
@@ -280,7 +280,7 @@ fn channels_of(robot: &Robot, kind: &str) -> Vec<Box<dyn Channel>> {
         "laser_length" => cables
             .map(|cable| {
                 // The robot file's offset where a laser is fitted (IPAnema 3), else an explicit one.
-                let fitted = robot.cables[cable - 1].sensors.laser.is_some();
+                let fitted = robot.cables()[cable - 1].sensors.laser.is_some();
                 let offset = if fitted { None } else { Some(0.25) };
                 Box::new(LaserLength { cable, offset }) as Box<dyn Channel>
             })
@@ -475,7 +475,7 @@ fn boxes_stay_inside_workspace() {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
     for s in [&*IRMA4U, &*IPANEMA3, &*ROBOCRANE] {
-        let home = s.robot.home.to_vector();
+        let home = s.robot.home().to_vector();
         let mut poses: Vec<PoseVector> = (0..64)
             .map(|m| {
                 PoseVector::from_fn(|k, _| {
@@ -489,10 +489,10 @@ fn boxes_stay_inside_workspace() {
         let (mut min_axis, mut min_straight) = (f64::INFINITY, f64::INFINITY);
         for x in &poses {
             let frame = sheave::model::PoseFrame::new(x);
-            for c in &s.robot.cables {
+            for c in s.robot.cables() {
                 let (st, _) = c
                     .evaluate(&frame)
-                    .unwrap_or_else(|e| panic!("{}: {e} at {x:?}", s.robot.name));
+                    .unwrap_or_else(|e| panic!("{}: {e} at {x:?}", s.robot.name()));
                 min_straight = min_straight.min(st.straight_length);
                 if let FrameAnchor::SwivelPulley(p) = &c.anchor {
                     let rho = frame.point(&c.platform_anchor).0 - p.d;
@@ -502,17 +502,17 @@ fn boxes_stay_inside_workspace() {
         }
         println!(
             "{}: min axis distance {min_axis:.3} m, min straight {min_straight:.3} m",
-            s.robot.name
+            s.robot.name()
         );
         assert!(
             min_axis >= MIN_AXIS_DISTANCE,
             "{}: {min_axis}",
-            s.robot.name
+            s.robot.name()
         );
         assert!(
             min_straight >= MIN_STRAIGHT,
             "{}: {min_straight}",
-            s.robot.name
+            s.robot.name()
         );
     }
 }
@@ -526,11 +526,11 @@ fn boxes_stay_inside_workspace() {
 fn comparison_rejects_sign_flips() {
     let mut caught = 0;
     for s in [&*IRMA4U, &*IPANEMA3, &*ROBOCRANE] {
-        let home = s.robot.home.to_vector();
+        let home = s.robot.home().to_vector();
         let corner = home + Vector6::from_row_slice(&s.half) * 0.9;
         for x in [home, corner] {
             let mut rows: Vec<(String, [f64; 6], [f64; 6])> = Vec::new();
-            for c in &s.robot.cables {
+            for c in s.robot.cables() {
                 for q in [
                     Quantity::Length,
                     Quantity::Swivel,
@@ -570,7 +570,7 @@ fn comparison_rejects_sign_flips() {
             }
             for (name, row, fd) in rows {
                 compare(&row, &fd).unwrap_or_else(|m| {
-                    panic!("{} {name}: the correct row fails: {m}", s.robot.name)
+                    panic!("{} {name}: the correct row fails: {m}", s.robot.name())
                 });
                 for k in 0..6 {
                     if row[k].abs() > 1e-4 {
@@ -579,7 +579,7 @@ fn comparison_rejects_sign_flips() {
                         assert!(
                             compare(&wrong, &fd).is_err(),
                             "{} {name}: sign flip of component {k} not caught",
-                            s.robot.name
+                            s.robot.name()
                         );
                         caught += 1;
                     }

@@ -505,7 +505,7 @@ fn e_non_finite_and_zero_length() {
 #[test]
 fn e_undefined_at_a_robot_pose() {
     let irma = robot("irma4u.toml");
-    let c1 = &irma.cables[0];
+    let c1 = &irma.cables()[0];
     let sheave::model::FrameAnchor::SwivelPulley(p) = c1.anchor else {
         panic!("IRMA4U has pulleys")
     };
@@ -580,7 +580,7 @@ fn e_undefined_at_a_robot_pose() {
 
     // RoboCrane: platform anchor on a point anchor.
     let crane = robot("robocrane.toml");
-    let c = &crane.cables[0];
+    let c = &crane.cables()[0];
     let pos = c.anchor.entry_point() - c.platform_anchor;
     let x = Pose::new(pos.x, pos.y, pos.z, 0.0, 0.0, 0.0).to_vector();
     assert!(matches!(

@@ -191,7 +191,7 @@ fn run(run: &Run, solver: AnySolver, tolerances: Tolerances, seed: u64) -> (f64,
     };
     let est = Estimator::with_solver(robot.clone(), set, solver);
     let mut ws = est.workspace();
-    let home = robot.home.to_vector();
+    let home = robot.home().to_vector();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut z = vec![0.0; run.channels];
     let (mut iter_sum, mut iter_max) = (0u64, 0u32);
@@ -227,7 +227,7 @@ fn run(run: &Run, solver: AnySolver, tolerances: Tolerances, seed: u64) -> (f64,
         });
         let what = format!(
             "{} {name} (covariance {want_covariance}) {tolerances:?}, sample {sample}",
-            robot.name
+            robot.name()
         );
         assert_eq!(allocs, 0, "{what}: {allocs} heap allocations in one solve");
         assert_eq!(frees, 0, "{what}: {frees} heap deallocations in one solve");
@@ -281,7 +281,7 @@ fn run(run: &Run, solver: AnySolver, tolerances: Tolerances, seed: u64) -> (f64,
     let mean = iter_sum as f64 / SAMPLES as f64;
     println!(
         "{} {name} (covariance {want_covariance}) {tolerances:?}: {SAMPLES} solves, 0 allocations, iterations mean {mean:.2} max {iter_max}",
-        robot.name
+        robot.name()
     );
     (mean, iter_max)
 }

@@ -53,7 +53,7 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
     let robot = Robot::load(&a.robot).map_err(|e| e.to_string())?;
     let pose = match &a.pose {
         Some(s) => s.parse::<Pose>().map_err(|e| format!("--pose {e}"))?,
-        None => robot.home,
+        None => *robot.home(),
     };
     let states = robot.inverse_kinematics(&pose).map_err(|e| {
         format!(
@@ -86,7 +86,7 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
         })?;
     if a.json {
         let cables: Vec<_> = robot
-            .cables
+            .cables()
             .iter()
             .zip(&states)
             .map(|(c, s)| {
@@ -119,11 +119,11 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
         let out = json!({
             "effects": effects,
             "file": a.robot,
-            "name": robot.name,
+            "name": robot.name(),
             "class": robot.class().to_string(),
             "cables": robot.cable_count(),
-            "mass": robot.platform.mass,
-            "actuated": robot.actuated.iter().map(|c| c.name()).collect::<Vec<_>>(),
+            "mass": robot.platform().mass,
+            "actuated": robot.actuated().iter().map(|c| c.name()).collect::<Vec<_>>(),
             "pose": pose.to_vector().as_slice(),
             "cable": cables,
             "statics": statics_json(&sanity),
@@ -133,11 +133,11 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
         return Ok(());
     }
     match sanity.warnings.len() {
-        0 => outln!("{}: {} is valid", a.robot, robot.name),
+        0 => outln!("{}: {} is valid", a.robot, robot.name()),
         k => outln!(
             "{}: {} is a valid file, with {k} warning{} at this pose (below)",
             a.robot,
-            robot.name,
+            robot.name(),
             if k == 1 { "" } else { "s" }
         ),
     }
@@ -146,11 +146,11 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
         robot.class(),
         robot.cable_count()
     );
-    outln!("platform mass: {} kg", robot.platform.mass);
+    outln!("platform mass: {} kg", robot.platform().mass);
     outln!(
         "actuated coordinates: {}",
         robot
-            .actuated
+            .actuated()
             .iter()
             .map(|c| c.name())
             .collect::<Vec<_>>()
@@ -174,7 +174,7 @@ pub fn run(a: &CheckArgs) -> Result<(), String> {
         "swivel rad",
         "wrap rad"
     );
-    for (c, s) in robot.cables.iter().zip(&states) {
+    for (c, s) in robot.cables().iter().zip(&states) {
         let kind = match c.anchor {
             FrameAnchor::SwivelPulley(_) => "swivel_pulley",
             FrameAnchor::Point(_) => "point",
@@ -230,7 +230,7 @@ fn print_statics(robot: &Robot, s: &PoseStatics) -> Result<(), String> {
     outln!("statics at this pose:");
     if let Some(xe) = &s.equilibrium {
         let free: Vec<String> = (0..6)
-            .filter(|k| !robot.actuated.iter().any(|c| c.index() == *k))
+            .filter(|k| !robot.actuated().iter().any(|c| c.index() == *k))
             .map(|k| format!("{} = {:.5} rad", COORDINATE_NAMES[k], xe[k]))
             .collect();
         outln!(

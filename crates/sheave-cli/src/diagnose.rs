@@ -108,7 +108,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
         let set = sheave_diagnose::diagnose::floor_models(&robot, &d.floor)?;
         let text = set
             .to_toml(
-                &robot.name,
+                robot.name(),
                 &format!(
                     "constant error models at the noise floors sheave diagnose estimated from {}",
                     a.data

@@ -116,7 +116,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     outputs.stage_with(out, |w| ds.write_csv(w))?;
     if let Some(tp) = &args.truth {
         let truth = Truth {
-            robot: robot.name.clone(),
+            robot: robot.name().to_string(),
             scenario: scenario.name.clone(),
             trajectory: label.clone(),
             seed: args.seed,

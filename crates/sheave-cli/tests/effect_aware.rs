@@ -187,7 +187,7 @@ fn irma4u() -> Rig {
     // every cable stays taut under the effects below (the scan's first line, at
     // y = -0.75 m, leaves cable 3 near 25 N and a drive-side ratio error slackens it).
     let all = src.steps(&robot, Some(12_000)).unwrap();
-    let home = robot.home.to_vector();
+    let home = robot.home().to_vector();
     let mid = (0..all.len())
         .min_by(|&a, &b| {
             let d = |k: usize| (all[k].pose.fixed_rows::<3>(0) - home.fixed_rows::<3>(0)).norm();
@@ -342,7 +342,7 @@ fn estimate(
 /// The smallest logged tension of a run (N), to show no cable went slack.
 fn min_tension(rig: &Rig, data: &sheave_estimate::Dataset) -> f64 {
     let mut m = f64::INFINITY;
-    for c in &rig.robot.cables {
+    for c in rig.robot.cables() {
         if let Some(col) = data.column(&format!("tau_{}", c.index)) {
             for r in 0..data.len() {
                 m = m.min(data.value(r, col));

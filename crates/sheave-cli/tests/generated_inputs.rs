@@ -438,7 +438,7 @@ fn robot_case(text: String, lengths: bool) -> Result<(), String> {
                 let mut d = format!("{r:?}");
                 if lengths {
                     // A robot `check` calls valid shows its lengths at home.
-                    if let Ok(l) = r.cable_lengths(&r.home) {
+                    if let Ok(l) = r.cable_lengths(r.home()) {
                         d += &format!(" lengths {l:?}");
                     }
                 }

@@ -87,7 +87,7 @@ impl Rig {
         let frame = PoseFrame::new(&PoseVector::from_row_slice(&h.pose));
         let mut dist = vec![0.0; n];
         for k in 0..n {
-            let c = &sim.machine().robot.cables[k];
+            let c = &sim.machine().robot.cables()[k];
             let st = c.evaluate(&frame).map_err(|e| {
                 ControlError::new(
                     "laser calibration at the home pose",
@@ -95,7 +95,7 @@ impl Rig {
                     "check the robot's home pose",
                 )
             })?;
-            let off = robot.cables[k]
+            let off = robot.cables()[k]
                 .sensors
                 .laser
                 .as_ref()

@@ -83,7 +83,7 @@ impl Channel for StraightLineLength {
             return Err(format!(
                 "straight_line_length names cable {}, but robot `{}` has cables 1 to {}",
                 self.cable,
-                robot.name,
+                robot.name(),
                 robot.cable_count()
             ));
         }
@@ -91,7 +91,7 @@ impl Channel for StraightLineLength {
     }
     fn predict(&self, ctx: &mut EvalContext<'_>) -> Result<(f64, [f64; 6]), EvalError> {
         // The standard model: the straight line from D, i.e. the point-anchor model.
-        let c = &ctx.robot().cables[self.cable - 1];
+        let c = &ctx.robot().cables()[self.cable - 1];
         let (a, off) = ctx.frame().point(&c.platform_anchor);
         let st = PointAnchor {
             position: c.anchor.entry_point(),
@@ -109,7 +109,7 @@ pub fn model_lengths(
     out: &mut [f64],
 ) -> Result<(), ControlError> {
     let frame = PoseFrame::new(x);
-    for (k, c) in robot.cables.iter().enumerate() {
+    for (k, c) in robot.cables().iter().enumerate() {
         let (a, _) = frame.point(&c.platform_anchor);
         out[k] = match model {
             LengthModel::Standard => (a - c.anchor.entry_point()).norm(),
@@ -134,7 +134,7 @@ pub fn model_lengths(
 /// `lengths` (the physical weights of the spring formulation).
 pub fn spring_stiffness(robot: &Robot, lengths: &[f64]) -> Result<Vec<f64>, ControlError> {
     robot
-        .cables
+        .cables()
         .iter()
         .zip(lengths)
         .map(|(c, &l)| {
@@ -171,7 +171,7 @@ pub struct FkSolution {
 pub fn bounding_box_center(robot: &Robot, lengths: &[f64]) -> Result<Vector3<f64>, ControlError> {
     let mut lo = Vector3::repeat(f64::NEG_INFINITY);
     let mut hi = Vector3::repeat(f64::INFINITY);
-    for (c, &l) in robot.cables.iter().zip(lengths) {
+    for (c, &l) in robot.cables().iter().zip(lengths) {
         let d = c.anchor.entry_point();
         let reach = l + c.platform_anchor.norm();
         lo = lo.sup(&(d - Vector3::repeat(reach)));
@@ -226,7 +226,7 @@ impl ForwardKinematics {
         let n = robot.cable_count();
         if n < 6 {
             return Err(ControlError::new(
-                format!("FK of robot `{}`", robot.name),
+                format!("FK of robot `{}`", robot.name()),
                 format!("{n} cables cannot fix the 6 pose coordinates"),
                 "use a robot with at least 6 cables, or estimate with more channels (sheave estimate)",
             ));
@@ -246,7 +246,7 @@ impl ForwardKinematics {
         let set = |s| {
             ChannelSet::new(s, robot).map_err(|e| {
                 ControlError::new(
-                    format!("FK channels of robot `{}`", robot.name),
+                    format!("FK channels of robot `{}`", robot.name()),
                     e,
                     "give every cable a winch encoder ([cable.encoder]) in the robot file",
                 )
@@ -383,7 +383,7 @@ impl ForwardKinematics {
     pub fn solve_cold(&mut self, lengths: &[f64]) -> Result<FkSolution, ControlError> {
         self.load(lengths)?;
         let c = bounding_box_center(&self.robot, lengths)?;
-        let h = self.robot.home.to_vector();
+        let h = self.robot.home().to_vector();
         let x0 = PoseVector::new(c[0], c[1], c[2], h[3], h[4], h[5]);
         let r = self.cold.solve_in(&mut self.ws, &x0);
         self.finish(lengths, r, "the bounding-box centre")

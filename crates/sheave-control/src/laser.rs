@@ -90,17 +90,17 @@ impl Dl50 {
         let mut far = Vec::with_capacity(n);
         let mut constant = Vec::with_capacity(n);
         let mut phase = Vec::with_capacity(n);
-        for c in &robot.cables {
+        for c in robot.cables() {
             let Some(l) = &c.sensors.laser else {
                 return Err(ControlError::new(
-                    format!("robot `{}`, cable {}", robot.name, c.index),
+                    format!("robot `{}`, cable {}", robot.name(), c.index),
                     "the cable has no laser distance sensor",
                     "add a [cable.laser] table (offset, repeatability, accuracy, period) to every cable of the robot file",
                 ));
             };
             if !(l.period.is_finite() && l.period > 0.0) {
                 return Err(ControlError::new(
-                    format!("robot `{}`, cable {} [cable.laser]", robot.name, c.index),
+                    format!("robot `{}`, cable {} [cable.laser]", robot.name(), c.index),
                     format!("output period {} s is not a positive time", l.period),
                     "set `period` in s (2.5e-3 for the DL50)",
                 ));
@@ -111,7 +111,7 @@ impl Dl50 {
                 && l.accuracy >= 0.0)
             {
                 return Err(ControlError::new(
-                    format!("robot `{}`, cable {} [cable.laser]", robot.name, c.index),
+                    format!("robot `{}`, cable {} [cable.laser]", robot.name(), c.index),
                     "repeatability or accuracy is negative or not finite",
                     "give both in m (2.5e-4 and 3e-3 for the DL50)",
                 ));

@@ -105,7 +105,7 @@ pub fn candidates(
             bound,
             label: label.to_string(),
         };
-    for (k, c) in robot.cables.iter().enumerate() {
+    for (k, c) in robot.cables().iter().enumerate() {
         let i = c.index;
         if cable_ch {
             out.push(per(

@@ -289,7 +289,7 @@ pub fn maps(
 pub fn wrench_residual(robot: &Robot, src: &Source) -> Option<[f64; 2]> {
     let d = &src.data;
     let cols: Option<Vec<usize>> = robot
-        .cables
+        .cables()
         .iter()
         .map(|c| d.column(&format!("tau_{}", c.index)))
         .collect();
@@ -299,11 +299,11 @@ pub fn wrench_residual(robot: &Robot, src: &Source) -> Option<[f64; 2]> {
     for &r in &src.rows {
         let x = PoseVector::from_fn(|k, _| d.value(r, src.gt[k]));
         let frame = PoseFrame::new(&x);
-        let mass = robot.platform.mass + pay.map_or(0.0, |c| d.value(r, c)).max(0.0);
+        let mass = robot.platform().mass + pay.map_or(0.0, |c| d.value(r, c)).max(0.0);
         let mut f = Vector3::new(0.0, 0.0, -9.80665 * mass);
-        let mut mo = (frame.rotation * robot.platform.center_of_gravity).cross(&f);
+        let mut mo = (frame.rotation * robot.platform().center_of_gravity).cross(&f);
         let mut ok = true;
-        for (c, &col) in robot.cables.iter().zip(&cols) {
+        for (c, &col) in robot.cables().iter().zip(&cols) {
             let tau = d.value(r, col);
             let Ok((st, off)) = c.evaluate(&frame) else {
                 ok = false;

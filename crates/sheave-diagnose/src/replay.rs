@@ -122,7 +122,7 @@ pub fn replay_scenario(robot: &Robot, scenario: &Scenario) -> Result<(Scenario, 
     let added = needs_elastic && p.stiffness.is_none();
     if added {
         out.effects.push(Box::new(Elasticity {
-            stiffness: robot.cables.iter().map(|c| c.stiffness).collect(),
+            stiffness: robot.cables().iter().map(|c| c.stiffness).collect(),
             toe_strain: None,
             toe_tension: None,
         }));

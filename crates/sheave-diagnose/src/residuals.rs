@@ -42,7 +42,7 @@ pub fn logged_channels(robot: &Robot, data: &Dataset) -> (Vec<LoggedChannel>, Ve
             missing.push(name);
         }
     };
-    for c in &robot.cables {
+    for c in robot.cables() {
         let i = c.index;
         if c.sensors.encoder.is_some() {
             push(
@@ -75,7 +75,7 @@ pub fn logged_channels(robot: &Robot, data: &Dataset) -> (Vec<LoggedChannel>, Ve
             );
         }
     }
-    if robot.ahrs.is_some() {
+    if robot.ahrs().is_some() {
         for (k, n) in ["roll", "pitch", "yaw"].iter().enumerate() {
             push(n.to_string(), Builtin::Ahrs(k), None, true, 4, &mut out);
         }

@@ -52,7 +52,7 @@ impl Signal {
     /// command whatever the machine does.
     pub fn physical(robot: &Robot) -> Vec<Signal> {
         let mut v = Vec::new();
-        for c in &robot.cables {
+        for c in robot.cables() {
             v.push(Signal::Swivel(c.index));
             v.push(Signal::Tension(c.index));
             v.push(Signal::Laser(c.index));
@@ -90,7 +90,7 @@ pub enum ChannelGroup {
 impl ChannelGroup {
     /// The channels of this group on `robot`.
     pub fn channels(&self, robot: &Robot) -> Vec<Signal> {
-        let idx = robot.cables.iter().map(|c| c.index);
+        let idx = robot.cables().iter().map(|c| c.index);
         match self {
             ChannelGroup::Length => idx.map(Signal::Length).collect(),
             ChannelGroup::Swivel => idx.map(Signal::Swivel).collect(),

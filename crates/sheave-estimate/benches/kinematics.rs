@@ -19,7 +19,7 @@ fn file(rel: &str) -> String {
 fn all_cables(robot: &Robot, x: &PoseVector) -> f64 {
     let frame = PoseFrame::new(x);
     let mut acc = 0.0;
-    for c in &robot.cables {
+    for c in robot.cables() {
         let (s, offset) = c.evaluate(&frame).expect("valid pose");
         let l = frame.point_gradient_row(&s.length_gradient, &offset);
         let sw = frame.point_gradient_row(&s.swivel_gradient, &offset);

@@ -99,7 +99,7 @@ impl<'a> EvalContext<'a> {
 
     #[inline(never)]
     fn fill(&mut self, k: usize) -> Result<(), GeometryError> {
-        self.cache[k] = Some(self.robot.cables[k].evaluate(&self.frame)?);
+        self.cache[k] = Some(self.robot.cables()[k].evaluate(&self.frame)?);
         Ok(())
     }
 
@@ -213,7 +213,7 @@ fn check_cable(robot: &Robot, cable: usize, what: &str) -> Result<(), String> {
     if robot.cable(cable).is_none() {
         return Err(format!(
             "{what} names cable {cable}, but robot `{}` has cables 1 to {}",
-            robot.name,
+            robot.name(),
             robot.cable_count()
         ));
     }
@@ -383,8 +383,8 @@ macro_rules! ahrs_channel {
                 $col.into()
             }
             fn check(&self, robot: &Robot) -> Result<(), String> {
-                if robot.ahrs.is_none() {
-                    return Err(format!("robot `{}` has no [ahrs] table", robot.name));
+                if robot.ahrs().is_none() {
+                    return Err(format!("robot `{}` has no [ahrs] table", robot.name()));
                 }
                 Ok(())
             }

@@ -11,8 +11,9 @@
 use crate::channel::{Channel, EvalContext};
 use crate::error_model::ErrorModel;
 use serde::Deserialize;
+use sheave_model::Error;
 use sheave_model::Robot;
-use sheave_model::description::{DescriptionError, line_column, read_file, toml_error};
+use sheave_model::description::{line_column, read_file, toml_error};
 use std::path::Path;
 use toml::Spanned;
 
@@ -179,7 +180,7 @@ impl ChannelSet {
     /// cannot be evaluated at home (the estimator reports that per sample).
     pub fn check_observable(&self, robot: &Robot) -> Result<(), String> {
         let mut cache = vec![None; robot.cable_count()];
-        let x = robot.home.to_vector();
+        let x = robot.home().to_vector();
         let mut ctx = EvalContext::new(robot, &x, &mut cache);
         let mut rows = Vec::with_capacity(self.specs.len());
         for s in &self.specs {
@@ -229,7 +230,7 @@ impl ChannelSet {
 
     /// Reads an error-model file and checks it against `robot`, including that its
     /// channels determine the pose ([`ChannelSet::check_observable`]).
-    pub fn load(path: impl AsRef<Path>, robot: &Robot) -> Result<ChannelSet, DescriptionError> {
+    pub fn load(path: impl AsRef<Path>, robot: &Robot) -> Result<ChannelSet, Error> {
         let (text, file) = read_file(
             path.as_ref(),
             "error-model file",
@@ -239,11 +240,7 @@ impl ChannelSet {
     }
 
     /// Parses an error-model file; `file` names it in errors.
-    pub fn from_toml_str(
-        text: &str,
-        file: &str,
-        robot: &Robot,
-    ) -> Result<ChannelSet, DescriptionError> {
+    pub fn from_toml_str(text: &str, file: &str, robot: &Robot) -> Result<ChannelSet, Error> {
         let raw: ModelFile = toml::from_str(text).map_err(|e| {
             let mut d = toml_error(text, file, &e);
             d.hint = d.hint.replace("docs/robots.md", "docs/error-models.md");
@@ -251,17 +248,14 @@ impl ChannelSet {
         })?;
         let at = |span: std::ops::Range<usize>, key: String, message: String, hint: &str| {
             let (line, column) = line_column(text, span.start);
-            DescriptionError {
-                file: file.to_string(),
-                line,
-                column,
-                key,
+            Error::new(
+                sheave_model::Location::text(file, line, column, key),
                 message,
-                hint: hint.to_string(),
-            }
+                hint,
+            )
         };
         if let Some(r) = &raw.robot
-            && r.get_ref() != &robot.name
+            && r.get_ref() != robot.name()
         {
             return Err(at(
                 r.span(),
@@ -269,7 +263,7 @@ impl ChannelSet {
                 format!(
                     "the file is for robot `{}`, but the robot given is `{}`",
                     r.get_ref(),
-                    robot.name
+                    robot.name()
                 ),
                 "pass the matching robot file, or change `robot`",
             ));
@@ -341,7 +335,7 @@ fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), 
     }
     let Some(cable) = s.channel.aux_column().and_then(|a| {
         robot
-            .cables
+            .cables()
             .iter()
             .find(|c| format!("tau_{}", c.index) == a)
     }) else {

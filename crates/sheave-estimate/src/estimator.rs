@@ -406,7 +406,7 @@ impl<S: Solver> Estimator<S> {
         match self.initial {
             InitialGuess::Pose(p) => p.to_vector(),
             InitialGuess::CommandOrHome => {
-                let mut x = self.robot.home.to_vector();
+                let mut x = self.robot.home().to_vector();
                 for (k, n) in POSE_NAMES.iter().enumerate() {
                     if let Some(c) = data.column(&format!("cmd_{n}")) {
                         let v = data.value(row, c);

@@ -91,7 +91,7 @@ pub fn dataset_channels(
     data: &Dataset,
 ) -> Result<Vec<Box<dyn Channel>>, DatasetError> {
     let mut out: Vec<Box<dyn Channel>> = Vec::new();
-    for c in &robot.cables {
+    for c in robot.cables() {
         let cable = c.index;
         let candidates: [Box<dyn Channel>; 3] = [
             Box::new(CableLength { cable }),
@@ -444,7 +444,7 @@ pub fn model_file(
     );
     s += &format!(
         "robot = {}\ndescription = {}\n",
-        value(&robot.name).map_err(ser)?,
+        value(&robot.name()).map_err(ser)?,
         value(&format!("{kind} error models identified from {source}")).map_err(ser)?
     );
     let min_e = PLAUSIBLE_ERROR[0];

@@ -147,7 +147,7 @@ fn laser_channels_are_identified_through_the_estimator_channel() {
             0.02 * (0.05 * s).cos(),
         ]);
         text += &format!("{}", 0.01 * s);
-        for (i, c) in robot.cables.iter().enumerate() {
+        for (i, c) in robot.cables().iter().enumerate() {
             let (straight, _) = c.straight_and_jacobian(&x).unwrap();
             let offset = c.sensors.laser.as_ref().unwrap().offset;
             let e = 1e-4 * ((1.3 * s + i as f64).sin());

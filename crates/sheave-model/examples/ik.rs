@@ -3,8 +3,12 @@ fn main() {
     let path = std::env::args().nth(1).expect("usage: ik ROBOT.toml");
     match sheave_model::Robot::load(&path) {
         Ok(r) => {
-            println!("{} ({}), {} cables", r.name, r.class(), r.cable_count());
-            for (c, s) in r.cables.iter().zip(r.inverse_kinematics(&r.home).unwrap()) {
+            println!("{} ({}), {} cables", r.name(), r.class(), r.cable_count());
+            for (c, s) in r
+                .cables()
+                .iter()
+                .zip(r.inverse_kinematics(r.home()).unwrap())
+            {
                 println!(
                     "cable {}: l = {:.4} m, sigma = {:?}, beta = {:.4}",
                     c.index, s.length, s.swivel_angle, s.wrap_angle

@@ -7,6 +7,7 @@
 //! - [`cable`]: the swivel-pulley model and the point anchor for one cable.
 //! - [`robot`]: the validated robot model.
 //! - [`description`]: the TOML schema of `robots/*.toml` and its validation.
+//! - [`error`]: the one located error (what, where, how to fix) of every crate.
 //! - [`interference`]: the closest approach of every pair of cables at a pose.
 //! - [`jacobian_check`]: analytic derivatives against central finite differences.
 
@@ -14,19 +15,20 @@
 
 pub mod cable;
 pub mod description;
+pub mod error;
 pub mod interference;
 pub mod jacobian_check;
 pub mod pose;
 pub mod robot;
 
 pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
-pub use description::DescriptionError;
+pub use error::{Error, Location};
 pub use interference::{CABLE_CLEARANCE, CablePair, CableSegment};
 pub use pose::{
     COORDINATE_NAMES, Pose, PoseFrame, PoseParseError, PoseVector, rotation_angle, rotation_rpy,
     rpy_from_rotation, wrap_angle,
 };
 pub use robot::{
-    Ahrs, Cable, CableSensors, Coordinate, Encoder, Laser, LoadCell, Platform, Robot, RobotClass,
-    SwivelEncoder, Tracker,
+    Ahrs, Cable, CableSensors, Coordinate, Encoder, GeometryOffsets, Laser, LoadCell, Platform,
+    Robot, RobotClass, SwivelEncoder, Tracker,
 };

@@ -4,6 +4,7 @@
 //! invariant listed there holds for every `Robot` value.
 
 use crate::cable::{CableState, FrameAnchor, GeometryError};
+use crate::error::{Error, Location};
 use crate::pose::{Pose, PoseFrame, PoseVector};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
@@ -181,26 +182,177 @@ pub struct Tracker {
 }
 
 /// A validated cable-driven parallel robot.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// A `Robot` can only be made valid: by [`Robot::load`] or [`Robot::from_toml_str`]
+/// from a description file (`docs/robots.md`), which check every value at its file
+/// position, or from a valid robot by [`Robot::with_geometry_offsets`], which checks
+/// the perturbed geometry again. Its fields are read through accessors, so no later
+/// code can break what validation established (cables in index order, finite values in
+/// their plausible ranges, a home pose where every cable's geometry is defined).
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Robot {
-    /// Robot name.
-    pub name: String,
-    /// Platform mass properties.
-    pub platform: Platform,
-    /// The coordinates the winches control (all six unless under-actuated).
-    pub actuated: Vec<Coordinate>,
-    /// Cables, in index order (`cables[k].index == k + 1`).
-    pub cables: Vec<Cable>,
-    /// AHRS, if fitted.
-    pub ahrs: Option<Ahrs>,
-    /// External tracker, if present.
-    pub tracker: Option<Tracker>,
-    /// Home pose: where encoders are zeroed, the default pose of summaries and the
-    /// estimator's documented cold-start guess.
-    pub home: Pose,
+    pub(crate) name: String,
+    pub(crate) platform: Platform,
+    pub(crate) actuated: Vec<Coordinate>,
+    pub(crate) cables: Vec<Cable>,
+    pub(crate) ahrs: Option<Ahrs>,
+    pub(crate) tracker: Option<Tracker>,
+    pub(crate) home: Pose,
+}
+
+/// Offsets of a robot's geometry from its description, per cable in index order (the
+/// geometry effects of `docs/effects.md`): a platform-anchor offset in the platform
+/// frame, a frame-anchor offset (the pulley centre `d`, or a point anchor's position)
+/// in the world frame, and a pulley-radius offset (ignored for point anchors), all m.
+#[derive(Clone, Copy, Debug)]
+pub struct GeometryOffsets<'a> {
+    /// Platform-anchor offsets `a'` (m).
+    pub platform_anchor: &'a [Vector3<f64>],
+    /// Frame-anchor offsets (m).
+    pub frame_anchor: &'a [Vector3<f64>],
+    /// Pulley-radius offsets (m).
+    pub pulley_radius: &'a [f64],
 }
 
 impl Robot {
+    /// Robot name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// Platform mass properties.
+    pub fn platform(&self) -> &Platform {
+        &self.platform
+    }
+
+    /// The coordinates the winches control (all six unless under-actuated).
+    pub fn actuated(&self) -> &[Coordinate] {
+        &self.actuated
+    }
+
+    /// Cables, in index order (`cables()[k].index == k + 1`).
+    pub fn cables(&self) -> &[Cable] {
+        &self.cables
+    }
+
+    /// AHRS, if fitted.
+    pub fn ahrs(&self) -> Option<&Ahrs> {
+        self.ahrs.as_ref()
+    }
+
+    /// External tracker, if present.
+    pub fn tracker(&self) -> Option<&Tracker> {
+        self.tracker.as_ref()
+    }
+
+    /// Home pose: where encoders are zeroed, the default pose of summaries and the
+    /// estimator's documented cold-start guess.
+    pub fn home(&self) -> &Pose {
+        &self.home
+    }
+
+    /// This robot with its geometry moved by `offsets`, checked again: every offset
+    /// finite, one per cable, every moved point within [`MAX_COORDINATE`], every pulley
+    /// radius positive and within [`MAX_PULLEY_RADIUS`], and the geometry defined at
+    /// the home pose. `what` names the source of the offsets in errors (an effects
+    /// file, "the effect parameters").
+    ///
+    /// [`MAX_COORDINATE`]: crate::description::limits::MAX_COORDINATE
+    /// [`MAX_PULLEY_RADIUS`]: crate::description::limits::MAX_PULLEY_RADIUS
+    ///
+    /// ```
+    /// # let robot = sheave_model::Robot::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/irma4u.toml")).unwrap();
+    /// use nalgebra::Vector3;
+    /// let n = robot.cable_count();
+    /// let mut d = vec![Vector3::zeros(); n];
+    /// d[0].z = 0.002; // the first pulley 2 mm higher
+    /// let zero = vec![Vector3::zeros(); n];
+    /// let moved = robot
+    ///     .with_geometry_offsets(&sheave_model::GeometryOffsets {
+    ///         platform_anchor: &zero,
+    ///         frame_anchor: &d,
+    ///         pulley_radius: &vec![0.0; n],
+    ///     }, "a test")
+    ///     .unwrap();
+    /// assert!(moved.cables()[0].anchor.entry_point().z > robot.cables()[0].anchor.entry_point().z);
+    /// ```
+    pub fn with_geometry_offsets(
+        &self,
+        offsets: &GeometryOffsets<'_>,
+        what: &str,
+    ) -> Result<Robot, Error> {
+        use crate::description::limits::{MAX_COORDINATE, MAX_PULLEY_RADIUS};
+        let n = self.cables.len();
+        let place = || Location::other(format!("{what}, robot `{}`", self.name));
+        let lists = [
+            ("platform-anchor", offsets.platform_anchor.len()),
+            ("frame-anchor", offsets.frame_anchor.len()),
+            ("pulley-radius", offsets.pulley_radius.len()),
+        ];
+        if let Some((which, m)) = lists.iter().find(|(_, m)| *m != n) {
+            return Err(Error::new(
+                place(),
+                format!("{m} {which} offsets for a robot of {n} cables"),
+                "give one offset per cable, in index order",
+            ));
+        }
+        let far = |v: &Vector3<f64>| !v.iter().all(|x| x.is_finite() && x.abs() <= MAX_COORDINATE);
+        let mut moved = self.clone();
+        for (k, c) in moved.cables.iter_mut().enumerate() {
+            let i = c.index;
+            c.platform_anchor += offsets.platform_anchor[k];
+            if far(&c.platform_anchor) {
+                return Err(Error::new(
+                    place(),
+                    format!(
+                        "the platform anchor of cable {i} moves to {:?} m, not a finite point within {MAX_COORDINATE} m",
+                        c.platform_anchor.as_slice()
+                    ),
+                    "give finite platform-anchor offsets of a real machine's size (m)",
+                ));
+            }
+            let point = match &mut c.anchor {
+                FrameAnchor::SwivelPulley(sp) => {
+                    sp.d += offsets.frame_anchor[k];
+                    sp.r += offsets.pulley_radius[k];
+                    if !(sp.r > 0.0 && sp.r <= MAX_PULLEY_RADIUS) {
+                        return Err(Error::new(
+                            place(),
+                            format!(
+                                "the pulley radius of cable {i} becomes {} m (offset {} m), outside (0, {MAX_PULLEY_RADIUS}] m",
+                                sp.r, offsets.pulley_radius[k]
+                            ),
+                            "keep the pulley-radius offset above minus the nominal radius",
+                        ));
+                    }
+                    sp.d
+                }
+                FrameAnchor::Point(pa) => {
+                    pa.position += offsets.frame_anchor[k];
+                    pa.position
+                }
+            };
+            if far(&point) {
+                return Err(Error::new(
+                    place(),
+                    format!(
+                        "the frame anchor of cable {i} moves to {:?} m, not a finite point within {MAX_COORDINATE} m",
+                        point.as_slice()
+                    ),
+                    "give finite frame-anchor offsets of a real machine's size (m)",
+                ));
+            }
+        }
+        if let Err(e) = moved.inverse_kinematics(&moved.home) {
+            return Err(Error::new(
+                place(),
+                format!("the geometry is undefined at the home pose once moved: {e}"),
+                "give smaller geometry offsets",
+            ));
+        }
+        Ok(moved)
+    }
+
     /// The region a pose of this robot can plausibly lie in, as the lower and upper
     /// corners of an axis-aligned box (m): the box of the frame anchors' entry points
     /// and the home position, grown by its largest side on every side. Assumed: a

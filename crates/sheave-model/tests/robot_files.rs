@@ -1,7 +1,7 @@
 //! Robot files: located errors for lists of the wrong length, negative accuracies,
 //! absurd magnitudes and singular platforms; `docs/robots.md` covers every shipped key.
 
-use sheave_model::{DescriptionError, Robot};
+use sheave_model::{Error, Robot};
 use std::path::{Path, PathBuf};
 
 fn repo(p: &str) -> PathBuf {
@@ -13,9 +13,9 @@ fn irma() -> String {
 }
 
 /// Loads `text`, expecting an error; returns it.
-fn refused(text: &str) -> DescriptionError {
+fn refused(text: &str) -> Error {
     match Robot::from_toml_str(text, "t.toml") {
-        Ok(r) => panic!("accepted a bad file as {}", r.name),
+        Ok(r) => panic!("accepted a bad file as {}", r.name()),
         Err(e) => e,
     }
 }
@@ -32,24 +32,31 @@ fn extra_list_values_are_refused_with_their_location() {
         "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0]",
         "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0, 1.0, 2.0]",
     ));
-    assert_eq!(e.key, "home", "{e}");
+    assert_eq!(e.location.key(), Some("home"), "{e}");
     assert!(e.message.contains("has 8 values, expected 6"), "{e}");
-    assert_eq!((e.line, e.column), (16, 8), "{e}");
+    assert_eq!(
+        (e.location.line(), e.location.column()),
+        (Some(16), Some(8)),
+        "{e}"
+    );
     assert!(e.hint.contains("roll, pitch, yaw"), "{e}");
 
     let e = refused(&replaced(
         "d = [1.065, -1.155, 1.839]",
         "d = [1.065, -1.155, 1.839, 0.0]",
     ));
-    assert_eq!(e.key, "cable[1].anchor.d", "{e}");
+    assert_eq!(e.location.key(), Some("cable[1].anchor.d"), "{e}");
     assert!(e.message.contains("has 4 values, expected 3"), "{e}");
-    assert!(e.line > 0 && e.column > 0, "{e}");
+    assert!(
+        e.location.line().is_some() && e.location.column().is_some(),
+        "{e}"
+    );
 
     let e = refused(&replaced(
         "accuracy = [0.0087266463, 0.0087266463, 0.0523598776]",
         "accuracy = [0.01, 0.0087266463, 0.0087266463, 0.0523598776]",
     ));
-    assert_eq!(e.key, "ahrs.accuracy", "{e}");
+    assert_eq!(e.location.key(), Some("ahrs.accuracy"), "{e}");
     assert!(e.message.contains("has 4 values, expected 3"), "{e}");
 
     for (from, to, key) in [
@@ -75,7 +82,7 @@ fn extra_list_values_are_refused_with_their_location() {
         ),
     ] {
         let e = refused(&replaced(from, to));
-        assert_eq!(e.key, key, "{e}");
+        assert_eq!(e.location.key(), Some(key), "{e}");
         assert!(e.message.contains("values, expected"), "{e}");
     }
 }
@@ -86,7 +93,7 @@ fn negative_ahrs_accuracy_is_refused() {
         "accuracy = [0.0087266463, 0.0087266463, 0.0523598776]",
         "accuracy = [0.0087266463, -0.0087266463, 0.0523598776]",
     ));
-    assert_eq!(e.key, "ahrs.accuracy", "{e}");
+    assert_eq!(e.location.key(), Some("ahrs.accuracy"), "{e}");
     assert!(
         e.message.contains("pitch accuracy must not be negative"),
         "{e}"
@@ -96,7 +103,7 @@ fn negative_ahrs_accuracy_is_refused() {
 #[test]
 fn absurd_magnitudes_are_refused_with_the_range() {
     let e = refused(&replaced("r = 0.030", "r = 1e308"));
-    assert_eq!(e.key, "cable[1].anchor.r", "{e}");
+    assert_eq!(e.location.key(), Some("cable[1].anchor.r"), "{e}");
     assert!(
         e.message.contains("1e308 m is outside the plausible range"),
         "{e}"
@@ -108,12 +115,12 @@ fn absurd_magnitudes_are_refused_with_the_range() {
         "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0]",
         "home = [1e308, 0.0, 0.6, 0.0, 0.0, 0.0]",
     ));
-    assert_eq!(e.key, "home", "{e}");
+    assert_eq!(e.location.key(), Some("home"), "{e}");
     assert!(e.message.contains("x = 1e308 m"), "{e}");
     assert!(!e.message.contains("00000000"), "readable magnitude: {e}");
 
     let e = refused(&replaced("mass = 12.992", "mass = 1e308"));
-    assert_eq!(e.key, "platform.mass", "{e}");
+    assert_eq!(e.location.key(), Some("platform.mass"), "{e}");
     assert!(e.message.contains("plausible range"), "{e}");
 }
 
@@ -170,7 +177,7 @@ fn every_number_at_an_absurd_magnitude_is_refused_or_harmless() {
                     assert!(!e.to_string().contains("NaN"), "{p:?} = {value}: {e}");
                 }
                 Ok(r) => {
-                    let l = r.cable_lengths(&r.home).unwrap();
+                    let l = r.cable_lengths(r.home()).unwrap();
                     assert!(
                         l.iter().all(|x| x.is_finite()),
                         "{p:?} = {value}: lengths {l:?}"
@@ -198,10 +205,10 @@ fn coincident_platform_anchors_are_refused() {
         );
     }
     let e = refused(&t);
-    assert_eq!(e.key, "cable[4].platform_anchor", "{e}");
+    assert_eq!(e.location.key(), Some("cable[4].platform_anchor"), "{e}");
     assert!(e.message.contains("all 4 platform anchors coincide"), "{e}");
     assert!(e.message.contains("zero stiffness"), "{e}");
-    assert!(e.line > 0, "{e}");
+    assert!(e.location.line().is_some(), "{e}");
 }
 
 #[test]
@@ -211,7 +218,7 @@ fn missing_actuated_hint_lists_one_name_per_cable() {
     let cut = t.rfind("[[cable]]").unwrap();
     let t = t[..cut].replacen("actuated = [\"x\", \"y\", \"z\", \"yaw\"]", "", 1);
     let e = refused(&t);
-    assert_eq!(e.key, "actuated", "{e}");
+    assert_eq!(e.location.key(), Some("actuated"), "{e}");
     assert!(
         e.hint
             .contains(r#"actuated = ["x", "y", "z"] with 3 names"#),

@@ -61,27 +61,27 @@ impl Dataset {
     pub fn new(robot: &Robot) -> Dataset {
         let has = Presence {
             l: robot
-                .cables
+                .cables()
                 .iter()
                 .map(|c| c.sensors.encoder.is_some())
                 .collect(),
             sigma: robot
-                .cables
+                .cables()
                 .iter()
                 .map(|c| c.sensors.swivel_encoder.is_some() && c.anchor.radius() > 0.0)
                 .collect(),
             tau: robot
-                .cables
+                .cables()
                 .iter()
                 .map(|c| c.sensors.load_cell.is_some())
                 .collect(),
             laser: robot
-                .cables
+                .cables()
                 .iter()
                 .map(|c| c.sensors.laser.is_some())
                 .collect(),
-            ahrs: robot.ahrs.is_some(),
-            gt: robot.tracker.is_some(),
+            ahrs: robot.ahrs().is_some(),
+            gt: robot.tracker().is_some(),
         };
         let mut columns = vec!["t".to_string()];
         for (prefix, flags) in [
@@ -90,7 +90,7 @@ impl Dataset {
             ("tau", &has.tau),
             ("laser", &has.laser),
         ] {
-            for (c, &f) in robot.cables.iter().zip(flags.iter()) {
+            for (c, &f) in robot.cables().iter().zip(flags.iter()) {
                 if f {
                     columns.push(format!("{prefix}_{}", c.index));
                 }

@@ -240,15 +240,16 @@ mod tests {
     #[test]
     fn cable_gradient_and_hessian_match_finite_differences() {
         for robot in robots() {
-            let x = robot.home.to_vector() + PoseVector::new(0.05, -0.03, 0.02, 0.04, -0.03, 0.05);
+            let x =
+                robot.home().to_vector() + PoseVector::new(0.05, -0.03, 0.02, 0.04, -0.03, 0.05);
             let rd = RotationDerivatives::new(&x);
-            for c in &robot.cables {
+            for c in robot.cables() {
                 let e = eval_cable(c, &rd).unwrap();
                 let value = |y: &PoseVector| {
                     let ey = eval_cable(c, &RotationDerivatives::new(y)).unwrap();
                     (ey.state.length, ey.gradient)
                 };
-                let what = format!("{} cable {}", robot.name, c.index);
+                let what = format!("{} cable {}", robot.name(), c.index);
                 check_second_order(&what, &x, value, &e.gradient, &e.hessian);
             }
         }

@@ -49,9 +49,13 @@ impl Stiffness {
     /// or the matrix is not finite.
     pub fn at(robot: &Robot, x: &PoseVector, tau: &[f64]) -> Option<Stiffness> {
         let rd = RotationDerivatives::new(x);
-        let (_, _, gh) = gravity_terms(&rd, robot.platform.mass, &robot.platform.center_of_gravity);
+        let (_, _, gh) = gravity_terms(
+            &rd,
+            robot.platform().mass,
+            &robot.platform().center_of_gravity,
+        );
         let mut k: Matrix6<f64> = gh;
-        for (c, t) in robot.cables.iter().zip(tau) {
+        for (c, t) in robot.cables().iter().zip(tau) {
             let e = eval_cable(c, &rd).ok()?;
             k += e.hessian * *t
                 + e.gradient * e.gradient.transpose() * (c.stiffness / e.state.length);
@@ -229,7 +233,7 @@ impl PoseStatics {
         let x = pose.to_vector();
         let mut equilibrium = None;
         let tensions = if robot.class() == RobotClass::UnderActuated {
-            match inverse_geometrico_static(&Machine::rigid(robot), &x, &robot.actuated) {
+            match inverse_geometrico_static(&Machine::rigid(robot), &x, robot.actuated()) {
                 Ok(solution) => {
                     equilibrium = Some(solution.pose);
                     Some(solution.tensions)
@@ -249,7 +253,7 @@ impl PoseStatics {
             }
         };
         if let Some(tau) = &tensions {
-            for (c, t) in robot.cables.iter().zip(tau) {
+            for (c, t) in robot.cables().iter().zip(tau) {
                 if *t < c.tension_min - 1e-9 || *t > c.tension_max + 1e-9 {
                     warnings.push(StaticsWarning::TensionOutsideLimits {
                         cable: c.index,
@@ -313,10 +317,10 @@ mod tests {
     #[test]
     fn home_tensions_hold_the_weight_within_limits() {
         let r = robot("ipanema3");
-        let s = PoseStatics::at(&r, &r.home, no_fallback).unwrap();
+        let s = PoseStatics::at(&r, r.home(), no_fallback).unwrap();
         let tau = s.tensions.as_ref().unwrap();
         assert_eq!(tau.len(), r.cable_count());
-        for (c, t) in r.cables.iter().zip(tau) {
+        for (c, t) in r.cables().iter().zip(tau) {
             assert!(*t >= c.tension_min - 1e-9 && *t <= c.tension_max + 1e-9);
         }
         let k = s.stiffness.unwrap();
@@ -330,10 +334,10 @@ mod tests {
     fn under_actuated_robot_gets_an_equilibrium() {
         let r = robot("irma4u");
         assert_eq!(r.class(), RobotClass::UnderActuated);
-        let s = PoseStatics::at(&r, &r.home, no_fallback).unwrap();
+        let s = PoseStatics::at(&r, r.home(), no_fallback).unwrap();
         let xe = s.equilibrium.unwrap();
-        let x = r.home.to_vector();
-        for c in &r.actuated {
+        let x = r.home().to_vector();
+        for c in r.actuated() {
             assert!((xe[c.index()] - x[c.index()]).abs() < 1e-9);
         }
         assert!(s.tensions.is_some());
@@ -362,13 +366,14 @@ mod tests {
     #[test]
     fn stiffness_adds_the_elastic_term() {
         let r = robot("irma4u");
-        let x = r.home.to_vector();
+        let x = r.home().to_vector();
         let tau = vec![50.0; r.cable_count()];
         let k = Stiffness::at(&r, &x, &tau).unwrap();
-        let mut stiffer = r.clone();
-        for c in &mut stiffer.cables {
-            c.stiffness *= 10.0;
-        }
+        let path = format!("{}/../../robots/irma4u.toml", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("stiffness = 1.0e5"));
+        let text = text.replace("stiffness = 1.0e5", "stiffness = 1.0e6");
+        let stiffer = Robot::from_toml_str(&text, "stiffer.toml").unwrap();
         let k10 = Stiffness::at(&stiffer, &x, &tau).unwrap();
         assert!(k10.largest > k.largest);
     }

@@ -17,7 +17,7 @@ fn robot(name: &str) -> Robot {
 
 /// 40 steps along a short line near the home pose, 0.1 s apart.
 fn steps(r: &Robot) -> Vec<Step> {
-    let h = r.home.to_vector();
+    let h = r.home().to_vector();
     (0..40)
         .map(|k| Step {
             t: 0.1 * k as f64,
@@ -346,7 +346,7 @@ fn same_seed_same_bytes_and_truth_lists_every_effect() {
     assert!(header.starts_with("t,l_1,l_2,l_3,l_4,sigma_1,"), "{header}");
     assert!(header.ends_with("cmd_yaw,payload,segment"), "{header}");
     let truth = Truth {
-        robot: r.name.clone(),
+        robot: r.name().to_string(),
         scenario: s.name.clone(),
         trajectory: "t".into(),
         seed: 5,
@@ -406,7 +406,7 @@ fn shipped_scenarios_load_and_run() {
 fn correlated_noise_keeps_its_spread_and_envelope() {
     let r = robot("irma4u");
     let n = r.cable_count();
-    let h = r.home.to_vector();
+    let h = r.home().to_vector();
     let steps: Vec<Step> = (0..4000)
         .map(|k| Step {
             t: 0.1 * k as f64,

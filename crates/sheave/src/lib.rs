@@ -131,7 +131,7 @@ pub use sheave_estimate::{
 };
 #[doc(no_inline)]
 pub use sheave_model::{
-    CableState, DescriptionError, GeometryError, Pose, PoseFrame, PoseVector, Robot, RobotClass,
+    CableState, Error, GeometryError, Location, Pose, PoseFrame, PoseVector, Robot, RobotClass,
 };
 
 /// The imports a user needs: `use sheave::prelude::*;`.

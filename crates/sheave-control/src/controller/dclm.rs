@@ -44,12 +44,12 @@ impl DclmController {
         cfg.validate()?;
         let n = robot.cable_count();
         let mut offsets = Vec::with_capacity(n);
-        for c in &robot.cables {
+        for c in robot.cables() {
             match &c.sensors.laser {
                 Some(l) => offsets.push(l.offset),
                 None => {
                     return Err(ControlError::new(
-                        format!("robot `{}`, cable {}", robot.name, c.index),
+                        format!("robot `{}`, cable {}", robot.name(), c.index),
                         "the DCLM controller needs a laser on every cable",
                         "add a [cable.laser] table to every cable of the robot file",
                     ));
@@ -182,7 +182,7 @@ impl DclmController {
         match self.cfg.model {
             LengthModel::Pulley => {
                 let frame = PoseFrame::new(x_d);
-                for (k, c) in self.robot.cables.iter().enumerate() {
+                for (k, c) in self.robot.cables().iter().enumerate() {
                     let (st, _) = c.evaluate(&frame).map_err(|e| {
                         ControlError::new(
                             format!("IK at the desired pose {:?}", x_d.as_slice()),
@@ -338,7 +338,7 @@ mod tests {
     fn laser_of(robot: &Robot, x: &PoseVector, stretch: f64) -> Vec<f64> {
         let frame = PoseFrame::new(x);
         robot
-            .cables
+            .cables()
             .iter()
             .map(|c| {
                 c.evaluate(&frame).unwrap().0.straight_length + stretch
@@ -464,11 +464,11 @@ mod tests {
     fn offsets_calibrated_at_home_absorb_a_constant_laser_bias() {
         let r = robot();
         let mut c = DclmController::new(&r, DclmConfig::realtime()).unwrap();
-        let home = r.home.to_vector();
+        let home = r.home().to_vector();
         let bias = 2.7e-3;
         let laser = laser_of(&r, &home, bias);
         c.calibrate_offsets(&home, &laser).unwrap();
-        for (k, cab) in r.cables.iter().enumerate() {
+        for (k, cab) in r.cables().iter().enumerate() {
             let o = cab.sensors.laser.as_ref().unwrap().offset;
             assert!((c.offsets()[k] - (o - bias)).abs() < 1e-12);
         }

@@ -43,7 +43,7 @@ pub(super) fn specs(channels: &[LoggedChannel], floors: &[f64]) -> Vec<ChannelSp
 pub fn floor_models(robot: &Robot, floors: &BTreeMap<String, f64>) -> Result<ChannelSet, String> {
     let (channels, _) = {
         let mut v = Vec::new();
-        for c in &robot.cables {
+        for c in robot.cables() {
             let i = c.index;
             for (name, b) in [
                 (format!("l_{i}"), Builtin::CableLength(i)),

@@ -94,7 +94,7 @@ pub fn diagnose(
         return Err(format!(
             "{}: the log has none of the robot's sensor columns (l_i, sigma_i, laser_i, roll, pitch, yaw); fix: check that the log belongs to robot `{}`",
             train.source(),
-            robot.name
+            robot.name()
         ));
     }
     if let Some(h) = &holdout {
@@ -120,7 +120,7 @@ pub fn diagnose(
         }
     }
     let tensions = robot
-        .cables
+        .cables()
         .iter()
         .all(|c| train.column(&format!("tau_{}", c.index)).is_some());
     let (train_src, hold_src, how) = match holdout {
@@ -162,7 +162,7 @@ pub fn diagnose(
                 .cable(i)
                 .and_then(|k| k.sensors.laser.as_ref())
                 .map(|l| l.repeatability),
-            Builtin::Ahrs(a) => robot.ahrs.as_ref().map(|h| h.accuracy[a]),
+            Builtin::Ahrs(a) => robot.ahrs().as_ref().map(|h| h.accuracy[a]),
             Builtin::CableLength(_) => None,
         })
         .collect();
@@ -297,7 +297,7 @@ pub fn diagnose(
         "effects found by sheave diagnose in {}",
         train_src.data.source()
     );
-    fitted.robot = Some(robot.name.clone());
+    fitted.robot = Some(robot.name().to_string());
     let (sim_before, sim_after) = if crate::replay::has_commands(&hold_src.data) {
         progress("simulator replay");
         let nominal_sc = Scenario::nominal();

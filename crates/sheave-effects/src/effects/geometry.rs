@@ -97,7 +97,7 @@ impl Effect for PulleyRadiusError {
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         per_cable(ctx.robot, &self.errors, "errors")?;
         finite(&self.errors, "errors")?;
-        for (k, c) in ctx.robot.cables.iter().enumerate() {
+        for (k, c) in ctx.robot.cables().iter().enumerate() {
             let r = c.anchor.radius();
             if self.errors[k] != 0.0 && r == 0.0 {
                 return Err(format!(

@@ -79,7 +79,7 @@ fn per_cable<T>(robot: &Robot, v: &[T], key: &str) -> Result<(), String> {
         Err(format!(
             "`{key}` has {} entries but robot `{}` has {} cables; give one value per cable, in index order",
             v.len(),
-            robot.name,
+            robot.name(),
             robot.cable_count()
         ))
     }
@@ -154,7 +154,7 @@ fn envelope_within(
     max: f64,
     unit: &str,
 ) -> Result<(), String> {
-    for (k, (e, c)) in envelopes.iter().zip(&robot.cables).enumerate() {
+    for (k, (e, c)) in envelopes.iter().zip(robot.cables()).enumerate() {
         e.validate()?;
         for j in 0..=100 {
             let tau = c.tension_max * j as f64 / 100.0;
@@ -176,7 +176,7 @@ fn envelope_within(
 /// (assumed: such a load cell says nothing about the tension).
 fn tension_scale(robot: &Robot, v: &[f64], key: &str) -> Result<(), String> {
     finite(v, key)?;
-    for (k, (x, c)) in v.iter().zip(&robot.cables).enumerate() {
+    for (k, (x, c)) in v.iter().zip(robot.cables()).enumerate() {
         if x.abs() > c.tension_max {
             return Err(format!(
                 "`{key}[{k}]` = {} N is outside the plausible range -{t}..{t} N (cable {}'s `tension_max`; assumed: a larger error leaves no information on the tension); give a value within it",
@@ -191,7 +191,7 @@ fn tension_scale(robot: &Robot, v: &[f64], key: &str) -> Result<(), String> {
 
 fn nonzero_cables(robot: &Robot, v: &[f64], f: fn(usize) -> Signal) -> Vec<Signal> {
     robot
-        .cables
+        .cables()
         .iter()
         .zip(v)
         .filter(|(_, x)| **x != 0.0)

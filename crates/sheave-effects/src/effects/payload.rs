@@ -37,7 +37,13 @@ impl Effect for Payload {
     fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
         nonneg(&[self.mass], "mass")?;
         finite(&self.center_of_gravity, "center_of_gravity")?;
-        let carry: f64 = ctx.robot.cables.iter().map(|c| c.tension_max).sum::<f64>() / 9.80665;
+        let carry: f64 = ctx
+            .robot
+            .cables()
+            .iter()
+            .map(|c| c.tension_max)
+            .sum::<f64>()
+            / 9.80665;
         if self.mass > carry {
             return Err(format!(
                 "`mass` = {} kg is more than the {carry:.1} kg all cables at their `tension_max` could hold (plausible range 0..{carry:.1} kg); give the payload in kg",

@@ -47,7 +47,7 @@ pub struct SwivelFriction {
 impl Effect for SwivelFriction {
     fn signals(&self, robot: &Robot) -> Vec<Signal> {
         robot
-            .cables
+            .cables()
             .iter()
             .map(|c| Signal::Swivel(c.index))
             .collect()

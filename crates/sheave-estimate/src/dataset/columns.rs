@@ -48,7 +48,7 @@ impl Dataset {
                 column: Some(c.clone()),
                 message: format!(
                     "the column is not a dataset column for robot `{}` (cables 1 to {})",
-                    robot.name,
+                    robot.name(),
                     robot.cable_count()
                 ),
                 hint: "rename or remove the column; docs/datasets.md lists the columns".into(),

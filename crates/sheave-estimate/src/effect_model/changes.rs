@@ -88,7 +88,7 @@ impl EffectChanges {
             c.usable = *t > 0.0;
         }
         let mut list = Vec::new();
-        for c in &robot.cables {
+        for c in robot.cables() {
             if c.sensors.encoder.is_some() {
                 list.push((Signal::Length(c.index), Builtin::CableLength(c.index)));
             }
@@ -99,7 +99,7 @@ impl EffectChanges {
                 list.push((Signal::Laser(c.index), Builtin::Laser(c.index, l.offset)));
             }
         }
-        if robot.ahrs.is_some() {
+        if robot.ahrs().is_some() {
             for (k, s) in [Signal::Roll, Signal::Pitch, Signal::Yaw]
                 .into_iter()
                 .enumerate()
@@ -139,10 +139,10 @@ mod tests {
     fn nominal_model_changes_nothing_and_lists_every_reading() {
         let robot = Robot::load(format!("{}/robots/irma4u.toml", dir())).unwrap();
         let model = EffectModel::nominal(&robot).unwrap();
-        let ch = EffectChanges::at(&robot, &model, &robot.home, 0.0).unwrap();
+        let ch = EffectChanges::at(&robot, &model, robot.home(), 0.0).unwrap();
         let n = robot.cable_count();
         let expect = robot
-            .cables
+            .cables()
             .iter()
             .map(|c| {
                 usize::from(c.sensors.encoder.is_some())
@@ -150,10 +150,13 @@ mod tests {
                     + usize::from(c.sensors.laser.is_some())
             })
             .sum::<usize>()
-            + if robot.ahrs.is_some() { 3 } else { 0 };
+            + if robot.ahrs().is_some() { 3 } else { 0 };
         assert!(n > 0);
         assert_eq!(ch.readings.len(), expect);
-        assert_eq!(ch.readings[0].signal, Signal::Length(robot.cables[0].index));
+        assert_eq!(
+            ch.readings[0].signal,
+            Signal::Length(robot.cables()[0].index)
+        );
         for r in &ch.readings {
             assert_eq!(r.change(), 0.0, "{:?}", r.signal);
             assert!(r.nominal.is_finite());
@@ -169,7 +172,7 @@ mod tests {
         )
         .unwrap();
         let yaw = |t: f64| {
-            EffectChanges::at(&robot, &model, &robot.home, t)
+            EffectChanges::at(&robot, &model, robot.home(), t)
                 .unwrap()
                 .readings
                 .into_iter()

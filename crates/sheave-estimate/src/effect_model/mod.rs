@@ -22,7 +22,7 @@ pub use prepare::{Prepared, shift_column, time_runs};
 use crate::channel::{Builtin, EvalContext, EvalError};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use sheave_effects::{CableLaw, EffectsError, Homing, Scenario};
-use sheave_model::{FrameAnchor, Pose, PoseFrame, PoseVector, Robot, rotation_rpy};
+use sheave_model::{GeometryOffsets, Pose, PoseFrame, PoseVector, Robot, rotation_rpy};
 
 /// Standard gravity (m/s^2), `docs/kinematics.md`.
 const G0: f64 = 9.80665;
@@ -87,7 +87,7 @@ impl HomingReference {
                         format!(
                             "`homing.{key}` has {} entries (or a non-finite one) but robot `{}` has {n} cables",
                             v.len(),
-                            robot.name
+                            robot.name()
                         ),
                         "give one finite value per cable, in index order, or leave the key out",
                     ))
@@ -100,7 +100,7 @@ impl HomingReference {
         let pose = homing
             .pose
             .map(|p| PoseVector::from_column_slice(&p))
-            .unwrap_or_else(|| robot.home.to_vector());
+            .unwrap_or_else(|| robot.home().to_vector());
         let ctrl = homing
             .controller_pose
             .map(|p| PoseVector::from_column_slice(&p))
@@ -146,7 +146,7 @@ pub fn static_tensions(
     let frame = PoseFrame::new(pose);
     let n = robot.cable_count();
     let mut a = DMatrix::zeros(6, n);
-    for (k, c) in robot.cables.iter().enumerate() {
+    for (k, c) in robot.cables().iter().enumerate() {
         let (st, off) = c.evaluate(&frame)?;
         let t = st.direction;
         let m = off.cross(&t);
@@ -155,8 +155,8 @@ pub fn static_tensions(
             a[(3 + j, k)] = m[j];
         }
     }
-    let mg = Vector3::new(0.0, 0.0, -G0 * robot.platform.mass);
-    let cg = frame.rotation * robot.platform.center_of_gravity;
+    let mg = Vector3::new(0.0, 0.0, -G0 * robot.platform().mass);
+    let cg = frame.rotation * robot.platform().center_of_gravity;
     let mom = cg.cross(&mg);
     let w = DVector::from_column_slice(&[mg.x, mg.y, mg.z, mom.x, mom.y, mom.z]);
     let pinv = a
@@ -167,7 +167,7 @@ pub fn static_tensions(
         let tm = DVector::from_iterator(
             n,
             robot
-                .cables
+                .cables()
                 .iter()
                 .map(|c| target.unwrap_or(0.5 * (c.tension_min + c.tension_max))),
         );
@@ -271,7 +271,7 @@ impl EffectModel {
                 format!(
                     "parameters for {} cables, robot `{}` has {n}",
                     params.cables(),
-                    robot.name
+                    robot.name()
                 ),
                 "build the parameters for this robot",
             ));
@@ -282,22 +282,17 @@ impl EffectModel {
                 "give finite values",
             ));
         }
-        let mut perturbed = robot.clone();
-        for (k, c) in perturbed.cables.iter_mut().enumerate() {
-            c.platform_anchor += params.platform_anchor[k];
-            match &mut c.anchor {
-                FrameAnchor::SwivelPulley(sp) => {
-                    sp.d += params.frame_anchor[k];
-                    sp.r += params.pulley_radius[k];
-                    if sp.r <= 0.0 {
-                        return Err(bad(
-                            format!("the pulley radius of cable {} becomes {} m", c.index, sp.r),
-                            "keep `pulley_radius.errors` above minus the nominal radius",
-                        ));
-                    }
-                }
-                FrameAnchor::Point(pa) => pa.position += params.frame_anchor[k],
-            }
+        let perturbed = robot
+            .with_geometry_offsets(
+                &GeometryOffsets {
+                    platform_anchor: &params.platform_anchor,
+                    frame_anchor: &params.frame_anchor,
+                    pulley_radius: &params.pulley_radius,
+                },
+                "the effect parameters",
+            )
+            .map_err(|e| bad(e.message, &e.hint))?;
+        for (k, c) in perturbed.cables().iter().enumerate() {
             if params.creep_time[k] <= 0.0 {
                 return Err(bad(
                     format!(
@@ -324,7 +319,7 @@ impl EffectModel {
             .collect();
         let frame = PoseFrame::new(&homing.pose);
         let mut home = Vec::with_capacity(n);
-        for (k, c) in perturbed.cables.iter().enumerate() {
+        for (k, c) in perturbed.cables().iter().enumerate() {
             let (st, off) = c.evaluate(&frame).map_err(|e| {
                 bad(
                     format!("the homing pose is outside the perturbed geometry: {e}"),

@@ -171,7 +171,7 @@ impl EffectModel {
                 let rowx = v.row(&g);
                 if S::ON {
                     let a = position + v.offset;
-                    let anchor = &self.robot.cables[k].anchor;
+                    let anchor = &self.robot.cables()[k].anchor;
                     let dr = plane_frame(anchor, &a, st).map_or(0.0, |f| f.dstraight_dr);
                     self.geometry_theta(k, &g, &rot, dr, theta);
                 }
@@ -211,7 +211,7 @@ impl EffectModel {
         let p = &self.params;
         let rot = ctx.frame().rotation;
         let position = ctx.frame().position;
-        let cable = &self.robot.cables[k];
+        let cable = &self.robot.cables()[k];
         let v = ctx.cable(c)?;
         // Read in place (the cable state is shared with the other channels).
         let st = v.state;

@@ -166,7 +166,7 @@ impl EffectModel {
         // effect that is on needs it.
         let uses = self.uses_tensions();
         let mut tau_cols = vec![None; n];
-        for (k, c) in self.robot.cables.iter().enumerate() {
+        for (k, c) in self.robot.cables().iter().enumerate() {
             let name = format!("tau_{}", c.index);
             tau_cols[k] = data.column(&name);
             if uses && tau_cols[k].is_none() {

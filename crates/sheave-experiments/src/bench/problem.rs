@@ -153,7 +153,7 @@ impl Problem {
         let m = self.channels.len();
         let mut cache = vec![None; self.robot.cable_count()];
         let mut h = vec![0.0; m];
-        let home = self.robot.home.to_vector();
+        let home = self.robot.home().to_vector();
         let mut samples = Vec::with_capacity(n);
         let mut attempts = 0usize;
         while samples.len() < n {

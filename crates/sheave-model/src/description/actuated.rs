@@ -1,6 +1,6 @@
 //! The pose keys: `actuated` (which coordinates the winches control) and `home`.
 
-use super::DescriptionError;
+use super::Error;
 use super::checker::Checker;
 use super::limits::{MAX_ANGLE, MAX_COORDINATE};
 use super::schema::SArr;
@@ -29,7 +29,7 @@ pub(super) fn actuated(
     list: &Option<Spanned<Vec<Spanned<String>>>>,
     n: usize,
     ck: &Checker<'_>,
-) -> Result<Vec<Coordinate>, DescriptionError> {
+) -> Result<Vec<Coordinate>, Error> {
     let expected = n.min(6);
     match list {
         None if n >= 6 => Ok(Coordinate::ALL.to_vec()),
@@ -78,7 +78,7 @@ pub(super) fn actuated(
 
 /// The home pose `[x, y, z, roll, pitch, yaw]`: six finite values, positions within
 /// [`MAX_COORDINATE`] and angles within [`MAX_ANGLE`].
-pub(super) fn home(home: &SArr, ck: &Checker<'_>) -> Result<Pose, DescriptionError> {
+pub(super) fn home(home: &SArr, ck: &Checker<'_>) -> Result<Pose, Error> {
     let h: [f64; 6] = ck.exact(home, "home", "[x, y, z, roll, pitch, yaw] in m and rad")?;
     if h.iter().any(|x| !x.is_finite()) {
         return Err(ck.err(

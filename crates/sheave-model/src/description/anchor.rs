@@ -3,7 +3,7 @@
 use super::checker::Checker;
 use super::limits::MAX_PULLEY_RADIUS;
 use super::schema::{AnchorFile, SArr};
-use super::{DescriptionError, FRAME_TOLERANCE};
+use super::{Error, FRAME_TOLERANCE};
 use crate::cable::{FrameAnchor, PointAnchor, SwivelPulley};
 
 /// Validates the anchor table `a` of cable `ix`.
@@ -11,9 +11,9 @@ pub(super) fn frame_anchor(
     a: &AnchorFile,
     ix: usize,
     ck: &Checker<'_>,
-) -> Result<FrameAnchor, DescriptionError> {
+) -> Result<FrameAnchor, Error> {
     let key = |k: &str| format!("cable[{ix}].{k}");
-    let need = |v: &Option<SArr>, nm: &str| -> Result<SArr, DescriptionError> {
+    let need = |v: &Option<SArr>, nm: &str| -> Result<SArr, Error> {
         v.clone().ok_or_else(|| {
             ck.err(
                 a.kind.span(),
@@ -58,13 +58,9 @@ pub(super) fn frame_anchor(
 }
 
 /// The swivel pulley of cable `ix`: entry point `d`, frame `(i, j, k)`, radius `r`.
-fn swivel_pulley(
-    a: &AnchorFile,
-    ix: usize,
-    ck: &Checker<'_>,
-) -> Result<SwivelPulley, DescriptionError> {
+fn swivel_pulley(a: &AnchorFile, ix: usize, ck: &Checker<'_>) -> Result<SwivelPulley, Error> {
     let key = |k: &str| format!("cable[{ix}].{k}");
-    let need = |v: &Option<SArr>, nm: &str| -> Result<SArr, DescriptionError> {
+    let need = |v: &Option<SArr>, nm: &str| -> Result<SArr, Error> {
         v.clone().ok_or_else(|| {
             ck.err(
                 a.kind.span(),

@@ -1,7 +1,7 @@
 //! The `[[cable]]` tables: numbering, each cable's properties and sensors, and the
 //! checks that involve several cables.
 
-use super::DescriptionError;
+use super::Error;
 use super::anchor::frame_anchor;
 use super::checker::{Checker, show};
 use super::limits::*;
@@ -30,7 +30,7 @@ pub(super) struct CheckedCables {
 pub(super) fn cables(
     raw: Spanned<Vec<CableFile>>,
     ck: &Checker<'_>,
-) -> Result<CheckedCables, DescriptionError> {
+) -> Result<CheckedCables, Error> {
     let cables_span = raw.span();
     let mut cables_raw = raw.into_inner();
     if cables_raw.is_empty() {
@@ -84,7 +84,7 @@ pub(super) fn cables(
 }
 
 /// One cable table.
-fn cable(c: CableFile, ck: &Checker<'_>) -> Result<Cable, DescriptionError> {
+fn cable(c: CableFile, ck: &Checker<'_>) -> Result<Cable, Error> {
     let ix = *c.index.get_ref() as usize;
     let key = |k: &str| format!("cable[{ix}].{k}");
     let anchor = frame_anchor(c.anchor.get_ref(), ix, ck)?;
@@ -134,7 +134,7 @@ fn sensors(
     anchor: &FrameAnchor,
     ix: usize,
     ck: &Checker<'_>,
-) -> Result<CableSensors, DescriptionError> {
+) -> Result<CableSensors, Error> {
     let key = |k: &str| format!("cable[{ix}].{k}");
     let mut sensors = CableSensors::default();
     if let Some(e) = &c.encoder {
@@ -211,7 +211,7 @@ fn sensors(
 
 /// Two cables between the same pair of points are one cable described twice (a
 /// copy-paste slip): they would make the length Jacobian rank-deficient.
-fn no_duplicate(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), DescriptionError> {
+fn no_duplicate(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), Error> {
     for (b, cb) in c.cables.iter().enumerate() {
         for ca in &c.cables[..b] {
             let same = (ca.anchor.entry_point() - cb.anchor.entry_point()).norm() < SAME_POINT
@@ -236,7 +236,7 @@ fn no_duplicate(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), DescriptionEr
 /// that point and its centre of gravity changes neither a cable length nor the
 /// potential energy: the stiffness is zero in that direction (usually yaw) at every
 /// pose, so no pose can be estimated or simulated (`docs/robots.md`).
-fn platform_anchors_spread(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), DescriptionError> {
+fn platform_anchors_spread(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), Error> {
     let n = c.cables.len();
     if n < 2 {
         return Ok(());

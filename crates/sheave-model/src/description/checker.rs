@@ -2,11 +2,11 @@
 //! plausible ranges of [`super::limits`].
 
 use super::schema::{SArr, SF64};
-use super::{DescriptionError, line_column};
+use super::{Error, Location, line_column};
 use nalgebra::Vector3;
 use std::ops::Range;
 
-/// Turns problems at a span of the file into [`DescriptionError`]s.
+/// Turns problems at a span of the file into [`Error`]s.
 pub(super) struct Checker<'a> {
     pub text: &'a str,
     pub file: &'a str,
@@ -24,29 +24,16 @@ pub(super) fn show(x: f64) -> String {
 }
 
 impl Checker<'_> {
-    pub fn err(
-        &self,
-        span: Range<usize>,
-        key: &str,
-        message: String,
-        hint: &str,
-    ) -> DescriptionError {
+    pub fn err(&self, span: Range<usize>, key: &str, message: String, hint: &str) -> Error {
         let (line, column) = if span.is_empty() && span.start == 0 {
             (0, 0)
         } else {
             line_column(self.text, span.start)
         };
-        DescriptionError {
-            file: self.file.to_string(),
-            line,
-            column,
-            key: key.to_string(),
-            message,
-            hint: hint.to_string(),
-        }
+        Error::new(Location::text(self.file, line, column, key), message, hint)
     }
 
-    pub fn finite(&self, v: &SF64, key: &str) -> Result<f64, DescriptionError> {
+    pub fn finite(&self, v: &SF64, key: &str) -> Result<f64, Error> {
         if v.get_ref().is_finite() {
             Ok(*v.get_ref())
         } else {
@@ -59,7 +46,7 @@ impl Checker<'_> {
         }
     }
 
-    pub fn positive(&self, v: &SF64, key: &str, unit: &str) -> Result<f64, DescriptionError> {
+    pub fn positive(&self, v: &SF64, key: &str, unit: &str) -> Result<f64, Error> {
         let x = self.finite(v, key)?;
         if x > 0.0 {
             Ok(x)
@@ -73,7 +60,7 @@ impl Checker<'_> {
         }
     }
 
-    pub fn non_negative(&self, v: &SF64, key: &str, unit: &str) -> Result<f64, DescriptionError> {
+    pub fn non_negative(&self, v: &SF64, key: &str, unit: &str) -> Result<f64, Error> {
         let x = self.finite(v, key)?;
         if x >= 0.0 {
             Ok(x)
@@ -97,7 +84,7 @@ impl Checker<'_> {
         x: f64,
         max: f64,
         unit: &str,
-    ) -> Result<f64, DescriptionError> {
+    ) -> Result<f64, Error> {
         if x.abs() <= max {
             Ok(x)
         } else {
@@ -123,7 +110,7 @@ impl Checker<'_> {
         unit_hint: &str,
         max: f64,
         unit: &str,
-    ) -> Result<f64, DescriptionError> {
+    ) -> Result<f64, Error> {
         let x = self.positive(v, key, unit_hint)?;
         self.at_most(v.span(), key, "", x, max, unit)
     }
@@ -136,19 +123,13 @@ impl Checker<'_> {
         unit_hint: &str,
         max: f64,
         unit: &str,
-    ) -> Result<f64, DescriptionError> {
+    ) -> Result<f64, Error> {
         let x = self.non_negative(v, key, unit_hint)?;
         self.at_most(v.span(), key, "", x, max, unit)
     }
 
     /// A finite scalar of magnitude at most `max`.
-    pub fn finite_at_most(
-        &self,
-        v: &SF64,
-        key: &str,
-        max: f64,
-        unit: &str,
-    ) -> Result<f64, DescriptionError> {
+    pub fn finite_at_most(&self, v: &SF64, key: &str, max: f64, unit: &str) -> Result<f64, Error> {
         let x = self.finite(v, key)?;
         self.at_most(v.span(), key, "", x, max, unit)
     }
@@ -159,7 +140,7 @@ impl Checker<'_> {
         v: &SArr,
         key: &str,
         names: &str,
-    ) -> Result<[f64; N], DescriptionError> {
+    ) -> Result<[f64; N], Error> {
         let a = v.get_ref();
         if a.len() != N {
             return Err(self.err(
@@ -175,7 +156,7 @@ impl Checker<'_> {
     }
 
     /// Three finite numbers.
-    pub fn vec3(&self, v: &SArr, key: &str) -> Result<Vector3<f64>, DescriptionError> {
+    pub fn vec3(&self, v: &SArr, key: &str) -> Result<Vector3<f64>, Error> {
         let a: [f64; 3] = self.exact(v, key, "three numbers in SI units")?;
         if a.iter().all(|x| x.is_finite()) {
             Ok(Vector3::new(a[0], a[1], a[2]))
@@ -198,7 +179,7 @@ impl Checker<'_> {
         names: [&str; 3],
         max: f64,
         unit: &str,
-    ) -> Result<Vector3<f64>, DescriptionError> {
+    ) -> Result<Vector3<f64>, Error> {
         let x = self.vec3(v, key)?;
         for (c, n) in x.iter().zip(names) {
             self.at_most(v.span(), key, &format!("{n} = "), *c, max, unit)?;
@@ -207,7 +188,7 @@ impl Checker<'_> {
     }
 
     /// A point (m), each coordinate within [`super::limits::MAX_COORDINATE`].
-    pub fn point(&self, v: &SArr, key: &str) -> Result<Vector3<f64>, DescriptionError> {
+    pub fn point(&self, v: &SArr, key: &str) -> Result<Vector3<f64>, Error> {
         self.vec3_at_most(v, key, ["x", "y", "z"], super::limits::MAX_COORDINATE, "m")
     }
 }

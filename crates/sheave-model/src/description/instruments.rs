@@ -1,13 +1,13 @@
 //! The platform's instruments: `[ahrs]` and `[tracker]`.
 
-use super::DescriptionError;
+use super::Error;
 use super::checker::Checker;
 use super::limits::{MAX_ANGLE_ERROR, MAX_LENGTH_ERROR};
 use super::schema::{AhrsFile, TrackerFile};
 use crate::robot::{Ahrs, Tracker};
 
 /// The AHRS: three accuracies (roll, pitch, yaw), each in `[0, MAX_ANGLE_ERROR]` rad.
-pub(super) fn ahrs(a: &AhrsFile, ck: &Checker<'_>) -> Result<Ahrs, DescriptionError> {
+pub(super) fn ahrs(a: &AhrsFile, ck: &Checker<'_>) -> Result<Ahrs, Error> {
     let accuracy = ck.vec3(&a.accuracy, "ahrs.accuracy")?;
     for (v, name) in accuracy.iter().zip(["roll", "pitch", "yaw"]) {
         if *v < 0.0 {
@@ -33,7 +33,7 @@ pub(super) fn ahrs(a: &AhrsFile, ck: &Checker<'_>) -> Result<Ahrs, DescriptionEr
 }
 
 /// The ground-truth tracker's accuracies.
-pub(super) fn tracker(t: &TrackerFile, ck: &Checker<'_>) -> Result<Tracker, DescriptionError> {
+pub(super) fn tracker(t: &TrackerFile, ck: &Checker<'_>) -> Result<Tracker, Error> {
     Ok(Tracker {
         model: t.model.clone(),
         position_accuracy: ck.non_negative_at_most(

@@ -57,69 +57,26 @@ mod text;
 pub use cables::SAME_POINT;
 pub use text::{ECHO_CHARS, MAX_TEXT_BYTES, ReadTextError, echo_cell, read_text};
 
+use crate::error::{Error, Location};
 use crate::robot::Robot;
 use checker::Checker;
 use schema::RobotFile;
-use std::fmt;
 use std::path::Path;
-
-/// A problem in a description file, with where it is and how to fix it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct DescriptionError {
-    /// The file (as given by the caller).
-    pub file: String,
-    /// 1-based line, 0 when unknown.
-    pub line: usize,
-    /// 1-based column, 0 when unknown.
-    pub column: usize,
-    /// Dotted key path, e.g. `cable[2].anchor.i`.
-    pub key: String,
-    /// What is wrong.
-    pub message: String,
-    /// How to fix it.
-    pub hint: String,
-}
-
-impl fmt::Display for DescriptionError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}", self.file)?;
-        if self.line > 0 {
-            write!(f, ":{}:{}", self.line, self.column)?;
-        }
-        if !self.key.is_empty() {
-            write!(f, ": `{}`", self.key)?;
-        }
-        write!(f, ": {}", self.message)?;
-        if !self.hint.is_empty() {
-            write!(f, "; fix: {}", self.hint)?;
-        }
-        Ok(())
-    }
-}
-
-impl std::error::Error for DescriptionError {}
 
 /// Reads a text file for a loader; the error names the file, what it was (`what`, e.g.
 /// "robot file") and where the shipped ones are (`shipped`). Returns the text and the
 /// file name as errors should show it.
-pub fn read_file(
-    path: &Path,
-    what: &str,
-    shipped: &str,
-) -> Result<(String, String), DescriptionError> {
+pub fn read_file(path: &Path, what: &str, shipped: &str) -> Result<(String, String), Error> {
     let file = path.display().to_string();
     match read_text(path) {
         Ok(text) => Ok((text, file)),
         Err(e) => {
             let (line, column) = e.location();
-            Err(DescriptionError {
-                file,
-                line,
-                column,
-                key: String::new(),
-                message: e.message(what),
-                hint: e.hint(&format!("check the path; {shipped}")),
-            })
+            Err(Error::new(
+                Location::text(file, line, column, ""),
+                e.message(what),
+                e.hint(&format!("check the path; {shipped}")),
+            ))
         }
     }
 }
@@ -138,8 +95,8 @@ pub fn line_column(text: &str, offset: usize) -> (usize, usize) {
     (line, col)
 }
 
-/// Turns a `toml` deserialisation error into a [`DescriptionError`] with a location.
-pub fn toml_error(text: &str, file: &str, err: &toml::de::Error) -> DescriptionError {
+/// Turns a `toml` deserialisation error into a [`Error`] with a location.
+pub fn toml_error(text: &str, file: &str, err: &toml::de::Error) -> Error {
     let (line, column) = err
         .span()
         .map(|s| line_column(text, s.start))
@@ -154,14 +111,7 @@ pub fn toml_error(text: &str, file: &str, err: &toml::de::Error) -> DescriptionE
     } else {
         "correct the TOML at that place"
     };
-    DescriptionError {
-        file: file.to_string(),
-        line,
-        column,
-        key: String::new(),
-        message: msg,
-        hint: hint.to_string(),
-    }
+    Error::new(Location::text(file, line, column, ""), msg, hint)
 }
 
 /// Tolerance on the orthonormality of swivel frames. Assumed: files carry at least
@@ -170,7 +120,7 @@ pub const FRAME_TOLERANCE: f64 = 1e-6;
 
 impl Robot {
     /// Reads and validates a robot description file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Robot, DescriptionError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<Robot, Error> {
         let (text, file) = read_file(
             path.as_ref(),
             "robot file",
@@ -180,13 +130,13 @@ impl Robot {
     }
 
     /// Parses and validates a robot description; `file` names it in errors.
-    pub fn from_toml_str(text: &str, file: &str) -> Result<Robot, DescriptionError> {
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Robot, Error> {
         let raw: RobotFile = toml::from_str(text).map_err(|e| toml_error(text, file, &e))?;
         validate(raw, &Checker { text, file })
     }
 }
 
-fn validate(raw: RobotFile, ck: &Checker<'_>) -> Result<Robot, DescriptionError> {
+fn validate(raw: RobotFile, ck: &Checker<'_>) -> Result<Robot, Error> {
     let name = raw.name.get_ref().trim().to_string();
     if name.is_empty() {
         return Err(ck.err(

@@ -1,6 +1,6 @@
 //! The `[platform]` table: mass properties.
 
-use super::DescriptionError;
+use super::Error;
 use super::checker::Checker;
 use super::limits::{MAX_INERTIA, MAX_MASS};
 use super::schema::PlatformFile;
@@ -8,7 +8,7 @@ use crate::robot::Platform;
 use nalgebra::{Matrix3, Vector3};
 
 /// Validates the platform's mass, centre of gravity and inertia tensor.
-pub(super) fn platform(p: &PlatformFile, ck: &Checker<'_>) -> Result<Platform, DescriptionError> {
+pub(super) fn platform(p: &PlatformFile, ck: &Checker<'_>) -> Result<Platform, Error> {
     let mass = ck.positive_at_most(&p.mass, "platform.mass", "kg", MAX_MASS, "kg")?;
     let cog = ck.point(&p.center_of_gravity, "platform.center_of_gravity")?;
     let diag = ck.vec3(&p.inertia, "platform.inertia")?;

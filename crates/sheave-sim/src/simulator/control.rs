@@ -168,13 +168,13 @@ pub(super) fn controller_pose(
         let mut guess = *target;
         if let Some(p) = previous {
             for k in 0..6 {
-                if !robot.actuated.iter().any(|c| c.index() == k) {
+                if !robot.actuated().iter().any(|c| c.index() == k) {
                     guess[k] = p[k];
                 }
             }
         }
         let IgsmSolution { pose, lengths, .. } =
-            inverse_geometrico_static(nominal, &guess, &robot.actuated)?;
+            inverse_geometrico_static(nominal, &guess, robot.actuated())?;
         Ok((pose, lengths))
     } else {
         let lengths = robot.cable_lengths(&Pose::from_vector(target))?;

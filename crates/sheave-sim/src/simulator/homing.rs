@@ -14,7 +14,7 @@ use crate::statics::{
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sheave_model::{FrameAnchor, Pose, Robot, RobotClass};
+use sheave_model::{GeometryOffsets, Pose, Robot, RobotClass};
 use std::collections::VecDeque;
 
 fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -23,19 +23,25 @@ fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
     r
 }
 
-/// Builds the true machine from the robot and the perturbations (payload excluded).
-fn true_machine(robot: &Robot, p: &Perturbations, tension_target: Option<f64>) -> Machine {
-    let mut r = robot.clone();
-    for (k, c) in r.cables.iter_mut().enumerate() {
-        c.platform_anchor += p.platform_anchor[k];
-        match &mut c.anchor {
-            FrameAnchor::SwivelPulley(sp) => {
-                sp.d += p.frame_anchor[k];
-                sp.r += p.pulley_radius[k];
-            }
-            FrameAnchor::Point(pa) => pa.position += p.frame_anchor[k],
-        }
-    }
+/// Builds the true machine from the robot and the perturbations (payload excluded);
+/// fails when the perturbed geometry is invalid (a pulley radius not positive, the
+/// geometry undefined at home).
+fn true_machine(
+    robot: &Robot,
+    p: &Perturbations,
+    tension_target: Option<f64>,
+    origin: &str,
+) -> Result<Machine, SimError> {
+    let r = robot
+        .with_geometry_offsets(
+            &GeometryOffsets {
+                platform_anchor: &p.platform_anchor,
+                frame_anchor: &p.frame_anchor,
+                pulley_radius: &p.pulley_radius,
+            },
+            "the geometry effects",
+        )
+        .map_err(|e| SimError::new(origin, e.message, e.hint))?;
     let n = r.cable_count();
     let laws = match &p.stiffness {
         None => vec![CableLaw::RIGID; n],
@@ -50,14 +56,14 @@ fn true_machine(robot: &Robot, p: &Perturbations, tension_target: Option<f64>) -
             })
             .collect(),
     };
-    Machine {
-        mass: r.platform.mass,
-        center_of_gravity: r.platform.center_of_gravity,
+    Ok(Machine {
+        mass: r.platform().mass,
+        center_of_gravity: r.platform().center_of_gravity,
         laws,
         sag_weights: p.sag.clone().unwrap_or_else(|| vec![0.0; n]),
         tension_target,
         robot: r,
-    }
+    })
 }
 
 fn with_payload(m: &Machine, p: &Perturbations) -> Machine {
@@ -114,7 +120,7 @@ impl Simulator {
         let target = scenario.homing.tension_target;
         let mut nominal = Machine::rigid(robot);
         nominal.tension_target = target;
-        let base = true_machine(robot, &pert, target);
+        let base = true_machine(robot, &pert, target, &scenario.origin())?;
         let payload_after = pert.payload.as_ref().is_some_and(|p| p.after_homing);
         let homing_machine = if payload_after {
             base.clone()
@@ -122,8 +128,8 @@ impl Simulator {
             with_payload(&base, &pert)
         };
         let loaded = with_payload(&base, &pert);
-        let home = robot.home.to_vector();
-        let where_ = format!("homing of `{}` at its home pose", robot.name);
+        let home = robot.home().to_vector();
+        let where_ = format!("homing of `{}` at its home pose", robot.name());
         let n = robot.cable_count();
         // The controller's home and its nominal lengths.
         let (ctrl_home, l_home) = controller_pose(&nominal, robot, &home, None)
@@ -135,7 +141,7 @@ impl Simulator {
                     pose,
                     tensions: tau,
                     ..
-                } = inverse_geometrico_static(&homing_machine, &home, &robot.actuated)
+                } = inverse_geometrico_static(&homing_machine, &home, robot.actuated())
                     .map_err(|e| SimError::homing(&where_, &e))?;
                 (pose, tau)
             }
@@ -223,7 +229,7 @@ impl Simulator {
             max_latency,
             sanity: SanityReport::new(SanityLimits::default()),
             tension_limits: robot
-                .cables
+                .cables()
                 .iter()
                 .map(|c| (c.index, c.tension_min, c.tension_max))
                 .collect(),

@@ -28,7 +28,7 @@ pub fn check_memory(robot: &Robot, steps: usize, samples: usize) -> Result<(), S
         return Err(format!(
             "the run would need about {:.1} GB for {samples} samples ({per} B each on robot `{}`); the limit is {:.1} GB, about {} samples",
             need / 1e9,
-            robot.name,
+            robot.name(),
             MEMORY_LIMIT as f64 / 1e9,
             MEMORY_LIMIT / per
         ));

@@ -43,8 +43,8 @@ impl Simulator {
         let mut lasers = vec![None; n];
         let taus = self.eq.tensions.clone();
         for k in 0..n {
-            let c = &self.machine.robot.cables[k];
-            let nom = &self.robot.cables[k];
+            let c = &self.machine.robot.cables()[k];
+            let nom = &self.robot.cables()[k];
             let st = c.evaluate(&frame).ok().map(|(s, _)| s);
             if nom.sensors.encoder.is_some() {
                 let p = &self.pert;
@@ -127,7 +127,7 @@ impl Simulator {
                 }
             }
         }
-        let ahrs = if self.robot.ahrs.is_some() {
+        let ahrs = if self.robot.ahrs().is_some() {
             let rs: Matrix3<f64> = frame.rotation * self.pert.ahrs_misalignment;
             let mut a = rpy_from_rotation(&rs) + self.pert.ahrs_bias;
             if let Some((std, s)) = self.pert.ahrs_noise {
@@ -157,7 +157,7 @@ impl Simulator {
         } else {
             None
         };
-        let truth = if self.robot.tracker.is_some() {
+        let truth = if self.robot.tracker().is_some() {
             let mut g = arr6(&self.eq.pose);
             if let Some((ps, rs, s)) = self.pert.tracker_noise {
                 let r = self.rng(s);

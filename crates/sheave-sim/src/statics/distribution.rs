@@ -20,7 +20,7 @@ pub(super) fn structure(m: &Machine, x: &PoseVector) -> Result<Structure, Static
     let rd = RotationDerivatives::new(x);
     let (_, gg, _) = gravity_terms(&rd, m.mass, &m.center_of_gravity);
     let mut a = DMatrix::zeros(6, m.cable_count());
-    for (i, c) in m.robot.cables.iter().enumerate() {
+    for (i, c) in m.robot.cables().iter().enumerate() {
         let e = eval_cable(c, &rd)?;
         a.set_column(i, &e.gradient);
     }
@@ -51,7 +51,7 @@ pub fn tension_distribution(
     } = structure(m, pose)?;
     let limits: Vec<(f64, f64)> = m
         .robot
-        .cables
+        .cables()
         .iter()
         .map(|c| (c.tension_min, c.tension_max))
         .collect();

@@ -72,7 +72,7 @@ pub fn inverse_geometrico_static(
         let mut f = gg;
         let mut hl = gh;
         let mut jac = DMatrix::zeros(6, 6);
-        for (i, c) in m.robot.cables.iter().enumerate() {
+        for (i, c) in m.robot.cables().iter().enumerate() {
             let e = eval_cable(c, &rd)?;
             f += e.gradient * tau[i];
             hl += e.hessian * tau[i];
@@ -121,7 +121,7 @@ pub fn inverse_geometrico_static(
         }
     }
     let tensions: Vec<f64> = tau.iter().copied().collect();
-    for (i, c) in m.robot.cables.iter().enumerate() {
+    for (i, c) in m.robot.cables().iter().enumerate() {
         if tensions[i] < 0.0 {
             return Err(StaticsError::OutsideWorkspace {
                 cable: c.index,
@@ -135,7 +135,7 @@ pub fn inverse_geometrico_static(
     let l0: Vec<f64> = {
         let rd = RotationDerivatives::new(&x);
         m.robot
-            .cables
+            .cables()
             .iter()
             .map(|c| eval_cable(c, &rd).map(|e| e.state.length))
             .collect::<Result<_, _>>()?

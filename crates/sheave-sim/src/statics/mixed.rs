@@ -60,7 +60,7 @@ pub(super) fn assemble(
     let mut hv = vec![(0.0, 0.0); n];
     let mut cat_tension = vec![0.0; n];
     let mut length_res: f64 = 0.0;
-    for (i, c) in m.robot.cables.iter().enumerate() {
+    for (i, c) in m.robot.cables().iter().enumerate() {
         let e = eval_cable(c, &rd)?;
         let w = m.sag_weights[i];
         if w > 0.0 {
@@ -159,7 +159,7 @@ fn catenary_element(
     e: &CableEval,
     start: (f64, f64),
 ) -> Result<CatenaryElement, StaticsError> {
-    let c = &m.robot.cables[i];
+    let c = &m.robot.cables()[i];
     let r = c.anchor.radius();
     // The arc wrapped on the pulley (length r beta) is stretched by the frame-end
     // tension T_b; the free span's unstretched length solves the fixed point
@@ -280,7 +280,7 @@ pub(super) fn solve(
             // zero for inextensible cables: the first Newton step supplies them).
             let rd = RotationDerivatives::new(&x);
             let mut tau = vec![0.0; n];
-            for (i, c) in m.robot.cables.iter().enumerate() {
+            for (i, c) in m.robot.cables().iter().enumerate() {
                 let e = eval_cable(c, &rd)?;
                 let t = m.laws[i].tension((e.state.length - l0[i]) / l0[i]);
                 tau[i] = if t.is_finite() { t } else { 0.0 };
@@ -406,7 +406,7 @@ pub(super) fn solve(
                 active[i] = false;
                 taun[i] = 0.0;
             } else if !active[i] {
-                let l = eval_cable(&m.robot.cables[i], &rd)?.state.length;
+                let l = eval_cable(&m.robot.cables()[i], &rd)?.state.length;
                 if l > l0[i] * (1.0 + 1e-12) {
                     active[i] = true;
                     let t = m.laws[i].tension((l - l0[i]) / l0[i]);

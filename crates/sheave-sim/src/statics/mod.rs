@@ -75,8 +75,8 @@ impl Machine {
     pub fn rigid(robot: &Robot) -> Machine {
         Machine {
             robot: robot.clone(),
-            mass: robot.platform.mass,
-            center_of_gravity: robot.platform.center_of_gravity,
+            mass: robot.platform().mass,
+            center_of_gravity: robot.platform().center_of_gravity,
             laws: vec![CableLaw::RIGID; robot.cable_count()],
             sag_weights: vec![0.0; robot.cable_count()],
             tension_target: None,
@@ -87,7 +87,7 @@ impl Machine {
     pub fn elastic(robot: &Robot) -> Machine {
         let mut m = Machine::rigid(robot);
         m.laws = robot
-            .cables
+            .cables()
             .iter()
             .map(|c| CableLaw::linear(c.stiffness))
             .collect();
@@ -164,7 +164,7 @@ pub fn net_wrench(m: &Machine, eq: &Equilibrium) -> Vector6<f64> {
     let g = Vector3::new(0.0, 0.0, -m.weight());
     let mut f = g;
     let mut mo = (rd.r * m.center_of_gravity).cross(&g);
-    for (c, fc) in m.robot.cables.iter().zip(&eq.platform_forces) {
+    for (c, fc) in m.robot.cables().iter().zip(&eq.platform_forces) {
         let o = rd.r * c.platform_anchor;
         f += fc;
         mo += o.cross(fc);
@@ -231,7 +231,7 @@ pub fn forward_statics(
     opts: &StaticsOptions,
 ) -> Result<Equilibrium, StaticsError> {
     let eq = forward_statics_unchecked(m, l0, guess, warm, opts)?;
-    for (i, c) in m.robot.cables.iter().enumerate() {
+    for (i, c) in m.robot.cables().iter().enumerate() {
         let strain = m.laws[i].strain(eq.tensions[i]);
         if strain > MAX_STRAIN {
             return Err(StaticsError::Overstretched {

@@ -23,7 +23,7 @@ fn primal_eval(m: &Machine, l0: &[f64], x: &PoseVector) -> Result<Primal, Static
     let n = m.cable_count();
     let mut tensions = Vec::with_capacity(n);
     let mut evals = Vec::with_capacity(n);
-    for (i, c) in m.robot.cables.iter().enumerate() {
+    for (i, c) in m.robot.cables().iter().enumerate() {
         let e = eval_cable(c, &rd)?;
         let law = &m.laws[i];
         let eps = (e.state.length - l0[i]) / l0[i];

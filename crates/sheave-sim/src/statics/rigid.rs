@@ -25,7 +25,7 @@ pub(super) fn solve(
         let rd = RotationDerivatives::new(&x);
         let mut jt_j = Matrix6::zeros();
         let mut jt_r = Vector6::zeros();
-        for (i, c) in m.robot.cables.iter().enumerate() {
+        for (i, c) in m.robot.cables().iter().enumerate() {
             let e = eval_cable(c, &rd)?;
             let r = e.state.length - l0[i];
             jt_j += e.gradient * e.gradient.transpose();
@@ -52,7 +52,7 @@ pub(super) fn solve(
     let rd = RotationDerivatives::new(&x);
     let mut worst = (0.0, 0);
     let mut lengths = Vec::with_capacity(n);
-    for (i, c) in m.robot.cables.iter().enumerate() {
+    for (i, c) in m.robot.cables().iter().enumerate() {
         let e = eval_cable(c, &rd)?;
         let r = (e.state.length - l0[i]).abs();
         if r > worst.0 {
@@ -68,7 +68,7 @@ pub(super) fn solve(
     }
     let tensions = tension_distribution(m, &x, m.tension_target)?;
     let mut forces = Vec::with_capacity(n);
-    for (i, c) in m.robot.cables.iter().enumerate() {
+    for (i, c) in m.robot.cables().iter().enumerate() {
         let e = eval_cable(c, &rd)?;
         forces.push(-e.state.direction * tensions[i]);
     }

@@ -46,14 +46,14 @@ fn irma4u_igsm_balances_and_elastic_limit_matches_rigid() {
         pose,
         tensions: tau,
         lengths,
-    } = inverse_geometrico_static(&rigid, &target, &r.actuated).unwrap();
+    } = inverse_geometrico_static(&rigid, &target, r.actuated()).unwrap();
     assert!((pose[0] - 0.1).abs() < 1e-15 && (pose[5] - 0.003).abs() < 1e-15);
     assert!(tau.iter().all(|&t| t > 10.0), "{tau:?}");
     // Forward statics of the rigid machine with those lengths returns the IGSM pose.
     let eq = forward_statics(
         &rigid,
         &lengths,
-        &r.home.to_vector(),
+        &r.home().to_vector(),
         None,
         &StaticsOptions::default(),
     )
@@ -87,7 +87,7 @@ fn ipanema3_elastic_statics_reproduces_tension_distribution() {
     let m = Machine::elastic(&r);
     let pose = PoseVector::new(0.3, -0.2, 0.1, 0.0, 0.0, 0.0);
     let tau = tension_distribution(&m, &pose, Some(800.0)).unwrap();
-    for (c, t) in r.cables.iter().zip(&tau) {
+    for (c, t) in r.cables().iter().zip(&tau) {
         assert!(*t >= c.tension_min - 1e-9 && *t <= c.tension_max + 1e-9);
     }
     let lengths = r
@@ -99,7 +99,7 @@ fn ipanema3_elastic_statics_reproduces_tension_distribution() {
     let eq = forward_statics(
         &m,
         &l0,
-        &r.home.to_vector(),
+        &r.home().to_vector(),
         None,
         &StaticsOptions::default(),
     )
@@ -123,7 +123,7 @@ fn slack_cable_is_detected_and_carries_nothing() {
     let IgsmSolution { pose, lengths, .. } = inverse_geometrico_static(
         &Machine::rigid(&r),
         &PoseVector::new(0.0, 0.0, 0.6, 0.0, 0.0, 0.0),
-        &r.actuated,
+        r.actuated(),
     )
     .unwrap();
     let mut l0 = lengths.clone();
@@ -143,7 +143,7 @@ fn impossible_command_is_refused() {
     let e = forward_statics(
         &m,
         &[0.2; 4],
-        &r.home.to_vector(),
+        &r.home().to_vector(),
         None,
         &StaticsOptions::default(),
     );
@@ -163,7 +163,7 @@ fn impossible_command_is_refused() {
     let e = forward_statics(
         &m,
         &[1.0, f64::NAN, 1.0, 1.0],
-        &r.home.to_vector(),
+        &r.home().to_vector(),
         None,
         &StaticsOptions::default(),
     );
@@ -174,9 +174,9 @@ fn impossible_command_is_refused() {
 fn robocrane_rigid_matches_unique_tensions() {
     let r = robot("robocrane");
     let m = Machine::rigid(&r);
-    let pose = r.home.to_vector();
+    let pose = r.home().to_vector();
     let tau = tension_distribution(&m, &pose, None).unwrap();
-    let l0 = r.cable_lengths(&r.home).unwrap();
+    let l0 = r.cable_lengths(r.home()).unwrap();
     let eq = forward_statics(
         &m,
         &l0,
@@ -198,7 +198,7 @@ fn sagging_cables_balance_and_approach_straight_as_weight_vanishes() {
     let IgsmSolution { pose, lengths, .. } = inverse_geometrico_static(
         &Machine::rigid(&r),
         &PoseVector::new(0.1, 0.05, 0.6, 0.0, 0.0, 0.0),
-        &r.actuated,
+        r.actuated(),
     )
     .unwrap();
     let straight = Machine::elastic(&r);

@@ -54,7 +54,7 @@ pub fn balanced_yaw(robot: &Robot, x: f64, y: f64, z: f64) -> (f64, f64) {
         match inverse_geometrico_static(
             &m,
             &PoseVector::new(x, y, z, 0.0, 0.0, yaw),
-            &robot.actuated,
+            robot.actuated(),
         ) {
             Ok(sol) => sol.tensions.iter().copied().fold(f64::INFINITY, f64::min),
             Err(StaticsError::OutsideWorkspace { tension, .. }) => tension,
