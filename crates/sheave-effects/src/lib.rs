@@ -16,7 +16,7 @@
 //!
 //! | module | what |
 //! |---|---|
-//! | [`signal`] | dataset signals and channel groups |
+//! | [`Signal`], [`ChannelGroup`] | dataset signals and channel groups (defined in `sheave-model`) |
 //! | [`effects`] | the [`Effect`] trait and every built-in effect |
 //! | [`perturbations`] | the aggregate of a scenario's parameters |
 //! | [`envelope`] | tension-dependent envelopes of noise effects |
@@ -34,7 +34,6 @@ pub mod envelope;
 pub mod error;
 pub mod perturbations;
 pub mod scenario;
-pub mod signal;
 
 pub use cable_law::CableLaw;
 pub use effects::{ApplyContext, Effect, TAGS};
@@ -42,4 +41,4 @@ pub use envelope::Envelope;
 pub use error::EffectsError;
 pub use perturbations::Perturbations;
 pub use scenario::{Homing, Scenario};
-pub use signal::{ChannelGroup, Signal};
+pub use sheave_model::signal::{ChannelGroup, Signal};

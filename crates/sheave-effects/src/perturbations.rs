@@ -2,8 +2,8 @@
 //! the simulator runs on and the estimator's effect model reads.
 
 use crate::envelope::Envelope;
-use crate::signal::ChannelGroup;
 use nalgebra::{Matrix3, Vector3};
+use sheave_model::signal::ChannelGroup;
 
 /// Kelvin-Voigt creep of one cable: the creep strain `eps_c` obeys
 /// `d eps_c/dt = (J tau - eps_c) / T`, so under a held tension it approaches `J tau`

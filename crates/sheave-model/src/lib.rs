@@ -8,6 +8,7 @@
 //! - [`robot`]: the validated robot model.
 //! - [`description`]: the TOML schema of `robots/*.toml` and its validation.
 //! - [`error`]: the one located error (what, where, how to fix) of every crate.
+//! - [`signal`]: the dataset signals (what a log's column holds) and channel groups.
 //! - [`interference`]: the closest approach of every pair of cables at a pose.
 //! - [`jacobian_check`]: analytic derivatives against central finite differences.
 
@@ -20,6 +21,7 @@ pub mod interference;
 pub mod jacobian_check;
 pub mod pose;
 pub mod robot;
+pub mod signal;
 
 pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
 pub use error::{Error, Location};
@@ -32,3 +34,4 @@ pub use robot::{
     Ahrs, Cable, CableSensors, Coordinate, Encoder, GeometryOffsets, Laser, LoadCell, Platform,
     Robot, RobotClass, SwivelEncoder, Tracker,
 };
+pub use signal::{ChannelGroup, Signal};

@@ -27,8 +27,8 @@
 
 use crate::envelope::Envelope;
 pub use crate::perturbations::{CreepParams, PayloadParams, Perturbations, TensionNoiseParams};
-pub use crate::signal::{ChannelGroup, Signal};
 use sheave_model::Robot;
+pub use sheave_model::signal::{ChannelGroup, Signal};
 use std::fmt;
 
 mod ahrs;

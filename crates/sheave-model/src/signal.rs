@@ -1,8 +1,8 @@
 //! The dataset signals: what a column of a log holds, and the channel groups that
 //! latency and noise effects name.
 
+use crate::Robot;
 use serde::{Deserialize, Serialize};
-use sheave_model::Robot;
 use std::fmt;
 
 /// A dataset signal: one column (or, for `gt_*`, one coordinate) of the dataset CSV
