@@ -66,10 +66,10 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     // Then homing: its errors name the scenario file when they are about the
     // scenario, else the robot file (the machine the robot file describes).
     let mut sim = Simulator::new(&robot, &scenario, args.seed).map_err(|e| {
-        if e.location.starts_with(&scenario.source) {
+        if e.location.to_string().starts_with(&scenario.source) {
             e.to_string()
         } else {
-            format!("{}: {e}", args.robot.display())
+            e.inside(args.robot.display()).to_string()
         }
     })?;
     let pb = crate::progress::bar(steps.len() as u64, "simulating");

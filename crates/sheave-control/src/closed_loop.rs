@@ -18,9 +18,9 @@
 //! the scenarios makes 5 s steps change the tensions by well under 1 %).
 
 use crate::controller::{DclmConfig, DclmController, FkTiming, StandardController};
-use crate::error::ControlError;
 use crate::fk::LengthModel;
 use crate::laser::{Dl50, LaserBias};
+use sheave_model::Error;
 use sheave_model::{Pose, PoseFrame, PoseVector, Robot};
 use sheave_sim::{Sample, Scenario, Simulator, Trajectory, TrajectorySource};
 
@@ -39,10 +39,10 @@ pub struct Rig {
 }
 
 /// The exact laser distances of a simulator sample (`laser_<i>`).
-pub fn laser_distances(s: &Sample, out: &mut [f64]) -> Result<(), ControlError> {
+pub fn laser_distances(s: &Sample, out: &mut [f64]) -> Result<(), Error> {
     for (k, v) in s.lasers.iter().enumerate() {
         out[k] = v.ok_or_else(|| {
-            ControlError::new(
+            Error::other(
                 format!("simulated sample at t = {} s, cable {}", s.t, k + 1),
                 "the laser reading is missing",
                 "give every cable a [cable.laser] table in the robot file",
@@ -75,7 +75,7 @@ impl Rig {
         seed: u64,
         cfg: DclmConfig,
         bias: LaserBias,
-    ) -> Result<Rig, ControlError> {
+    ) -> Result<Rig, Error> {
         let sim = Simulator::new(robot, scenario, seed)?;
         let mut lasers = Dl50::new(robot, seed, bias)?;
         let mut ctrl = DclmController::new(robot, cfg)?;
@@ -89,7 +89,7 @@ impl Rig {
         for k in 0..n {
             let c = &sim.machine().robot.cables()[k];
             let st = c.evaluate(&frame).map_err(|e| {
-                ControlError::new(
+                Error::other(
                     "laser calibration at the home pose",
                     e.to_string(),
                     "check the robot's home pose",
@@ -135,7 +135,7 @@ impl Rig {
         dclm: bool,
         x_d: &dyn Fn(f64) -> PoseVector,
         on_update: &mut dyn FnMut(f64, &PoseVector, &Simulator, &Sample),
-    ) -> Result<(), ControlError> {
+    ) -> Result<(), Error> {
         let tick = self.ctrl.config().tick;
         let steps = (duration / tick).round() as usize;
         let every = ((sim_step / tick).round() as usize).max(1);
@@ -192,7 +192,7 @@ impl GridPlan {
         src: &TrajectorySource,
         dclm_settle: f64,
         sim_step: f64,
-    ) -> Result<GridPlan, ControlError> {
+    ) -> Result<GridPlan, Error> {
         let Trajectory::Grid {
             settle,
             record,
@@ -201,7 +201,7 @@ impl GridPlan {
             ..
         } = &src.trajectory
         else {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 src.path.display().to_string(),
                 "the DCLM experiment needs a `grid` trajectory",
                 "use models/trajectories/ipanema3-grid.toml or another `type = \"grid\"` file",
@@ -210,7 +210,7 @@ impl GridPlan {
         // The grid's own checks and visiting order, shared with the simulator.
         let poses = src.grid_poses()?;
         if !(dclm_settle.is_finite() && dclm_settle >= 0.0) {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "--settle",
                 format!("the correction's settle time {dclm_settle} s is not a time"),
                 "give a non-negative time in s (the paper: 25)",
@@ -219,7 +219,7 @@ impl GridPlan {
         let ik_settle = settle - dclm_settle - record;
         let ok = ik_settle >= 0.0 && sim_step > 0.0 && *record > 0.0;
         if !ok {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 src.path.display().to_string(),
                 format!(
                     "settle {settle} s per pose cannot hold {dclm_settle} s of correction plus the {record} s IK measurement (or the steps are not positive)"
@@ -268,36 +268,26 @@ pub fn run_grid(
     rig: &mut Rig,
     plan: &GridPlan,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<Vec<GridPoseResult>, ControlError> {
+) -> Result<Vec<GridPoseResult>, Error> {
     let n = rig.dist.len();
     let mut out = Vec::with_capacity(plan.poses.len());
     let mut l_d = vec![0.0; n];
     for (p, x_d) in plan.poses.iter().enumerate() {
-        let at = |e: ControlError| {
-            ControlError::new(
-                format!("grid pose {} {:?}: {}", p + 1, x_d.as_slice(), e.location),
-                e.message,
-                e.hint,
-            )
-        };
+        let at = |e: Error| e.inside(format_args!("grid pose {} {:?}", p + 1, x_d.as_slice()));
         // Plain IK.
         rig.ctrl.disable();
         rig.ik.command(x_d, &mut l_d).map_err(at)?;
-        rig.sim
-            .command_lengths(&l_d, Some(*x_d))
-            .map_err(|e| at(e.into()))?;
+        rig.sim.command_lengths(&l_d, Some(*x_d)).map_err(at)?;
         let mut left = plan.ik_settle;
         while left > 1e-9 {
             let dt = left.min(plan.creep_step);
-            rig.sim.advance(dt).map_err(|e| at(e.into()))?;
+            rig.sim.advance(dt).map_err(at)?;
             left -= dt;
         }
         let k = ((plan.average / plan.sample_period).round() as usize).max(1);
         let mut truth = Vec::with_capacity(k);
         for _ in 0..k {
-            rig.sim
-                .advance(plan.average / k as f64)
-                .map_err(|e| at(e.into()))?;
+            rig.sim.advance(plan.average / k as f64).map_err(at)?;
             truth.push(track(&mut rig.sim, p).map_err(at)?);
         }
         let ik = pose_errors(&average_pose(&truth), x_d);
@@ -353,10 +343,10 @@ pub fn run_grid(
     Ok(out)
 }
 
-fn track(sim: &mut Simulator, segment: usize) -> Result<[f64; 6], ControlError> {
+fn track(sim: &mut Simulator, segment: usize) -> Result<[f64; 6], Error> {
     let m = sim.measure(segment as i64);
     m.truth.ok_or_else(|| {
-        ControlError::new(
+        Error::other(
             format!("simulated sample at t = {} s", m.t),
             "the robot has no tracker, so the accuracy cannot be measured",
             "add a [tracker] table to the robot file",
@@ -386,14 +376,14 @@ impl TrackingPlan {
         speed: f64,
         lead_in: f64,
         sim_step: f64,
-    ) -> Result<TrackingPlan, ControlError> {
+    ) -> Result<TrackingPlan, Error> {
         if !(radius > 0.0
             && speed > 0.0
             && z_amplitude.is_finite()
             && lead_in >= 0.0
             && sim_step > 0.0)
         {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "tracking trajectory",
                 format!(
                     "radius {radius} m, speed {speed} m/s, lead-in {lead_in} s, step {sim_step} s"
@@ -477,7 +467,7 @@ pub fn run_tracking(
     plan: &TrackingPlan,
     dclm: bool,
     progress: &mut dyn FnMut(usize, usize),
-) -> Result<TrackingResult, ControlError> {
+) -> Result<TrackingResult, Error> {
     let start = rig.sim.time();
     let t_move = start + plan.lead_in;
     let x_d = |t: f64| plan.pose_at(t - t_move);

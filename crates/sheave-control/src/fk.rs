@@ -29,7 +29,6 @@
 //! - A physical choice of weights: `k_i = EA_i / l_hat_i` (a cable of stiffness EA and
 //!   length l), see [`spring_stiffness`]; it trusts short (stiff) cables more.
 
-use crate::error::ControlError;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use sheave_estimate::channel::CableLength;
@@ -38,6 +37,7 @@ use sheave_estimate::{
     AnySolver, Channel, ChannelSet, ChannelSpec, Estimator, EvalContext, EvalError, GaussNewton,
     LevenbergMarquardt, Status, Termination, Workspace,
 };
+use sheave_model::Error;
 use sheave_model::{PointAnchor, Pose, PoseFrame, PoseVector, Robot};
 
 /// Which cable-length model the FK and the IK use.
@@ -107,7 +107,7 @@ pub fn model_lengths(
     model: LengthModel,
     x: &PoseVector,
     out: &mut [f64],
-) -> Result<(), ControlError> {
+) -> Result<(), Error> {
     let frame = PoseFrame::new(x);
     for (k, c) in robot.cables().iter().enumerate() {
         let (a, _) = frame.point(&c.platform_anchor);
@@ -117,7 +117,7 @@ pub fn model_lengths(
                 c.anchor
                     .evaluate(&a, c.index)
                     .map_err(|e| {
-                        ControlError::new(
+                        Error::other(
                             format!("IK at pose {:?}", x.as_slice()),
                             e.to_string(),
                             "keep the pose inside the frame, away from the pulleys",
@@ -132,7 +132,7 @@ pub fn model_lengths(
 
 /// Spring stiffnesses `k_i = EA_i / l_i` (N/m) of the robot file's cables at lengths
 /// `lengths` (the physical weights of the spring formulation).
-pub fn spring_stiffness(robot: &Robot, lengths: &[f64]) -> Result<Vec<f64>, ControlError> {
+pub fn spring_stiffness(robot: &Robot, lengths: &[f64]) -> Result<Vec<f64>, Error> {
     robot
         .cables()
         .iter()
@@ -141,7 +141,7 @@ pub fn spring_stiffness(robot: &Robot, lengths: &[f64]) -> Result<Vec<f64>, Cont
             if c.stiffness.is_finite() && c.stiffness > 0.0 && l > 0.0 {
                 Ok(c.stiffness / l)
             } else {
-                Err(ControlError::new(
+                Err(Error::other(
                     format!("spring stiffness of cable {}", c.index),
                     format!("EA = {} N, length {} m", c.stiffness, l),
                     "give the cable a positive `stiffness` (EA, N) in the robot file and a positive length",
@@ -168,7 +168,7 @@ pub struct FkSolution {
 /// platform anchor within `l_i` of its frame anchor D (the wrap only lengthens the
 /// path), so the platform reference point lies in the box `D_i +- (l_i + |a'_i|)`
 /// whatever the orientation. Returns the centre of the intersection of these boxes.
-pub fn bounding_box_center(robot: &Robot, lengths: &[f64]) -> Result<Vector3<f64>, ControlError> {
+pub fn bounding_box_center(robot: &Robot, lengths: &[f64]) -> Result<Vector3<f64>, Error> {
     let mut lo = Vector3::repeat(f64::NEG_INFINITY);
     let mut hi = Vector3::repeat(f64::INFINITY);
     for (c, &l) in robot.cables().iter().zip(lengths) {
@@ -178,7 +178,7 @@ pub fn bounding_box_center(robot: &Robot, lengths: &[f64]) -> Result<Vector3<f64
         hi = hi.inf(&(d + Vector3::repeat(reach)));
     }
     if (0..3).any(|k| lo[k] > hi[k]) {
-        return Err(ControlError::new(
+        return Err(Error::other(
             "FK cold start (bounding boxes)",
             format!(
                 "the cables' boxes do not intersect (lower corner {:?}, upper {:?} m)",
@@ -222,10 +222,10 @@ pub fn fk_termination() -> Termination {
 impl ForwardKinematics {
     /// FK of `robot` in `model` with equal weights (the unweighted least squares, the
     /// same as equal pretensioned springs).
-    pub fn new(robot: &Robot, model: LengthModel) -> Result<ForwardKinematics, ControlError> {
+    pub fn new(robot: &Robot, model: LengthModel) -> Result<ForwardKinematics, Error> {
         let n = robot.cable_count();
         if n < 6 {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("FK of robot `{}`", robot.name()),
                 format!("{n} cables cannot fix the 6 pose coordinates"),
                 "use a robot with at least 6 cables, or estimate with more channels (sheave estimate)",
@@ -245,7 +245,7 @@ impl ForwardKinematics {
         };
         let set = |s| {
             ChannelSet::new(s, robot).map_err(|e| {
-                ControlError::new(
+                Error::other(
                     format!("FK channels of robot `{}`", robot.name()),
                     e,
                     "give every cable a winch encoder ([cable.encoder]) in the robot file",
@@ -295,16 +295,16 @@ impl ForwardKinematics {
     }
 
     /// Sets the weights `w_i` (the spring stiffnesses `k_i`; positive and finite).
-    pub fn set_weights(&mut self, w: &[f64]) -> Result<(), ControlError> {
+    pub fn set_weights(&mut self, w: &[f64]) -> Result<(), Error> {
         if w.len() != self.weights.len() {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "FK weights",
                 format!("{} weights for {} cables", w.len(), self.weights.len()),
                 "give one weight per cable",
             ));
         }
         if let Some(k) = w.iter().position(|v| !(v.is_finite() && *v > 0.0)) {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("FK weight of cable {}", k + 1),
                 format!("{} is not positive and finite", w[k]),
                 "give positive weights (spring stiffnesses in N/m)",
@@ -314,17 +314,17 @@ impl ForwardKinematics {
         Ok(())
     }
 
-    fn load(&mut self, lengths: &[f64]) -> Result<(), ControlError> {
+    fn load(&mut self, lengths: &[f64]) -> Result<(), Error> {
         let n = self.weights.len();
         if lengths.len() != n {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "FK input",
                 format!("{} lengths for {n} cables", lengths.len()),
                 "give one length per cable, in index order",
             ));
         }
         if let Some(k) = lengths.iter().position(|l| !(l.is_finite() && *l > 0.0)) {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("FK input, cable {}", k + 1),
                 format!("length {} is not a positive finite length", lengths[k]),
                 "give lengths in m",
@@ -341,9 +341,9 @@ impl ForwardKinematics {
         lengths: &[f64],
         r: sheave_estimate::SolveReport,
         from: &str,
-    ) -> Result<FkSolution, ControlError> {
+    ) -> Result<FkSolution, Error> {
         if !r.status.converged() {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("FK ({} model) from {from}", self.model.name()),
                 format!(
                     "the solver stopped with `{}` after {} iterations",
@@ -372,7 +372,7 @@ impl ForwardKinematics {
     }
 
     /// Warm-started FK: Gauss-Newton from `x0` (the previous pose). Allocation-free.
-    pub fn solve(&mut self, lengths: &[f64], x0: &PoseVector) -> Result<FkSolution, ControlError> {
+    pub fn solve(&mut self, lengths: &[f64], x0: &PoseVector) -> Result<FkSolution, Error> {
         self.load(lengths)?;
         let r = self.warm.solve_in(&mut self.ws, x0);
         self.finish(lengths, r, "the previous pose")
@@ -380,7 +380,7 @@ impl ForwardKinematics {
 
     /// Cold-started FK: Levenberg-Marquardt from the centre of the intersected
     /// bounding boxes ([`bounding_box_center`]) at the robot's home orientation.
-    pub fn solve_cold(&mut self, lengths: &[f64]) -> Result<FkSolution, ControlError> {
+    pub fn solve_cold(&mut self, lengths: &[f64]) -> Result<FkSolution, Error> {
         self.load(lengths)?;
         let c = bounding_box_center(&self.robot, lengths)?;
         let h = self.robot.home().to_vector();
@@ -390,13 +390,13 @@ impl ForwardKinematics {
     }
 
     /// IK in this FK's model: the lengths at pose `x`.
-    pub fn lengths(&self, x: &PoseVector, out: &mut [f64]) -> Result<(), ControlError> {
+    pub fn lengths(&self, x: &PoseVector, out: &mut [f64]) -> Result<(), Error> {
         model_lengths(&self.robot, self.model, x, out)
     }
 
     /// Potential energy `sum_i w_i/2 (l_i(x) - l_hat_i)^2` of the springs at pose `x`
     /// (J when the weights are stiffnesses in N/m).
-    pub fn energy(&self, x: &PoseVector, lengths: &[f64]) -> Result<f64, ControlError> {
+    pub fn energy(&self, x: &PoseVector, lengths: &[f64]) -> Result<f64, Error> {
         let mut l = vec![0.0; lengths.len()];
         model_lengths(&self.robot, self.model, x, &mut l)?;
         Ok(l.iter()
@@ -468,7 +468,7 @@ mod tests {
         let mut bad = l.clone();
         bad[2] = -1.0;
         let e = fk.solve(&bad, &PoseVector::zeros()).unwrap_err();
-        assert!(e.location.contains("cable 3"), "{e}");
+        assert!(e.location.to_string().contains("cable 3"), "{e}");
         assert!(fk.solve(&l[..5], &PoseVector::zeros()).is_err());
         // Lengths of millimetres: the boxes do not intersect.
         assert!(bounding_box_center(&r, &[1e-3; 8]).is_err());

@@ -9,10 +9,10 @@
 //! output every 2.5 ms, and sample-and-hold when the 1 ms controller reads it.
 //! It does not duplicate the geometry: it is fed the simulator's `laser_<i>` column.
 
-use crate::error::ControlError;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
+use sheave_model::Error;
 use sheave_model::Robot;
 
 /// DL50 accuracy (bias bound) for distances up to [`DL50_NEAR_RANGE`] (m): +-5 mm
@@ -71,11 +71,11 @@ pub struct Dl50 {
 impl Dl50 {
     /// One DL50 per cable of `robot` (every cable needs a `[cable.laser]` table),
     /// biases and noise from random seed `seed`.
-    pub fn new(robot: &Robot, seed: u64, bias: LaserBias) -> Result<Dl50, ControlError> {
+    pub fn new(robot: &Robot, seed: u64, bias: LaserBias) -> Result<Dl50, Error> {
         if let LaserBias::Varying { wavelength } = bias
             && !(wavelength.is_finite() && wavelength > 0.0)
         {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "DL50 bias model",
                 format!("wavelength {wavelength} m is not a positive length"),
                 "give the wavelength of the distance-dependent error in m (2 in the reproduction)",
@@ -92,14 +92,14 @@ impl Dl50 {
         let mut phase = Vec::with_capacity(n);
         for c in robot.cables() {
             let Some(l) = &c.sensors.laser else {
-                return Err(ControlError::new(
+                return Err(Error::other(
                     format!("robot `{}`, cable {}", robot.name(), c.index),
                     "the cable has no laser distance sensor",
                     "add a [cable.laser] table (offset, repeatability, accuracy, period) to every cable of the robot file",
                 ));
             };
             if !(l.period.is_finite() && l.period > 0.0) {
-                return Err(ControlError::new(
+                return Err(Error::other(
                     format!("robot `{}`, cable {} [cable.laser]", robot.name(), c.index),
                     format!("output period {} s is not a positive time", l.period),
                     "set `period` in s (2.5e-3 for the DL50)",
@@ -110,7 +110,7 @@ impl Dl50 {
                 && l.accuracy.is_finite()
                 && l.accuracy >= 0.0)
             {
-                return Err(ControlError::new(
+                return Err(Error::other(
                     format!("robot `{}`, cable {} [cable.laser]", robot.name(), c.index),
                     "repeatability or accuracy is negative or not finite",
                     "give both in m (2.5e-4 and 3e-3 for the DL50)",
@@ -181,10 +181,10 @@ impl Dl50 {
 
     /// Reads every sensor at time `t` (s) given the exact distances (m, the
     /// simulator's `laser_<i>`), writing the reported distances to `out`.
-    pub fn read(&mut self, t: f64, distance: &[f64], out: &mut [f64]) -> Result<(), ControlError> {
+    pub fn read(&mut self, t: f64, distance: &[f64], out: &mut [f64]) -> Result<(), Error> {
         let n = self.len();
         if distance.len() != n || out.len() != n {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("laser read at t = {t} s"),
                 format!(
                     "{} distances and {} outputs given for {n} sensors",
@@ -195,7 +195,7 @@ impl Dl50 {
             ));
         }
         if !t.is_finite() {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "laser read",
                 format!("time {t} s is not finite"),
                 "pass the simulator's time",
@@ -204,7 +204,7 @@ impl Dl50 {
         for k in 0..n {
             let d = distance[k];
             if !(DL50_RANGE[0]..=DL50_RANGE[1]).contains(&d) {
-                return Err(ControlError::new(
+                return Err(Error::other(
                     format!("laser of cable {} at t = {t} s", k + 1),
                     format!(
                         "distance {d} m is outside the DL50's range {} ... {} m",
@@ -244,9 +244,9 @@ pub struct Lpf1 {
 
 impl Lpf1 {
     /// A filter of `channels` channels with time constant `time_constant` (s, > 0).
-    pub fn new(channels: usize, time_constant: f64) -> Result<Lpf1, ControlError> {
+    pub fn new(channels: usize, time_constant: f64) -> Result<Lpf1, Error> {
         if !(time_constant.is_finite() && time_constant > 0.0) {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "LPF1",
                 format!("time constant {time_constant} s is not a positive time"),
                 "give the time constant in s (0.05 in the reproduction)",
@@ -376,7 +376,7 @@ mod tests {
         let mut d = vec![8.0; 8];
         d[3] = 0.1;
         let e = s.read(0.0, &d, &mut out).unwrap_err();
-        assert!(e.location.contains("cable 4"), "{e}");
+        assert!(e.location.to_string().contains("cable 4"), "{e}");
         assert!(s.read(0.0, &[1.0; 3], &mut out).is_err());
     }
 

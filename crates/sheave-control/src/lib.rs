@@ -16,7 +16,6 @@
 
 pub mod closed_loop;
 pub mod controller;
-pub mod error;
 pub mod fk;
 pub mod laser;
 
@@ -24,6 +23,5 @@ pub use closed_loop::{
     GridPlan, GridPoseResult, TrackingPlan, TrackingResult, run_grid, run_tracking,
 };
 pub use controller::{DclmConfig, DclmController, StandardController};
-pub use error::ControlError;
 pub use fk::{FkSolution, ForwardKinematics, LengthModel, StraightLineLength, bounding_box_center};
 pub use laser::{Dl50, LaserBias, Lpf1};

@@ -28,8 +28,8 @@
 use serde::Serialize;
 use sheave_effects::effects::Elasticity;
 use sheave_estimate::Dataset;
-use sheave_model::{Pose, PoseVector, Robot};
-use sheave_sim::{Effect, Scenario, SimError, Simulator};
+use sheave_model::{Error, Location, Pose, PoseVector, Robot};
+use sheave_sim::{Effect, Scenario, Simulator};
 
 /// Effect types dropped before a replay: they only add noise (or hysteresis of the
 /// swivel reading) to the sensors, never move the true machine, and would make the
@@ -74,7 +74,7 @@ pub fn has_commands(data: &Dataset) -> bool {
 /// creep effects) or has sagging cables while its cables are inextensible. When the
 /// effects need elastic cables and have none, an `elasticity` effect with the robot
 /// file's `stiffness` (EA) per cable is ASSUMED; the second value returned says so.
-pub fn replay_scenario(robot: &Robot, scenario: &Scenario) -> Result<(Scenario, bool), String> {
+pub fn replay_scenario(robot: &Robot, scenario: &Scenario) -> Result<(Scenario, bool), Error> {
     let mut effects: Vec<Box<dyn Effect>> = Vec::new();
     let mut locations = Vec::new();
     for (k, e) in scenario.effects.iter().enumerate() {
@@ -85,20 +85,16 @@ pub fn replay_scenario(robot: &Robot, scenario: &Scenario) -> Result<(Scenario, 
         let copy: Box<dyn Effect> = serde_json::to_value(e)
             .and_then(serde_json::from_value)
             .map_err(|err| {
-                format!(
-                    "replay of scenario `{}`: cannot copy effect `{}`: {err}",
-                    scenario.name,
-                    e.typetag_name()
+                Error::other(
+                    format!("replay of scenario `{}`", scenario.name),
+                    format!("cannot copy effect `{}`: {err}", e.typetag_name()),
+                    "",
                 )
             })?;
         effects.push(copy);
-        locations.push(
-            scenario
-                .locations
-                .get(k)
-                .cloned()
-                .unwrap_or_else(|| format!("scenario `{}`, effect {}", scenario.name, k + 1)),
-        );
+        locations.push(scenario.locations.get(k).cloned().unwrap_or_else(|| {
+            Location::other(format!("scenario `{}`, effect {}", scenario.name, k + 1))
+        }));
     }
     let mut out = Scenario::from_effects(&scenario.name, effects);
     out.description = scenario.description.clone();
@@ -106,7 +102,7 @@ pub fn replay_scenario(robot: &Robot, scenario: &Scenario) -> Result<(Scenario, 
     out.locations = locations;
     let p = out
         .perturbations(robot)
-        .map_err(|e| format!("replay of scenario `{}`: {e}", scenario.name))?;
+        .map_err(|e| e.inside(format_args!("replay of scenario `{}`", scenario.name)))?;
     // The conditions under which `Simulator::new` asks for elastic cables.
     let needs_elastic = p.sag.is_some()
         || p.creep.is_some()
@@ -126,10 +122,10 @@ pub fn replay_scenario(robot: &Robot, scenario: &Scenario) -> Result<(Scenario, 
             toe_strain: None,
             toe_tension: None,
         }));
-        out.locations.push(format!(
+        out.locations.push(Location::other(format!(
             "scenario `{}`: elasticity from the robot file (assumed for the replay)",
             scenario.name
-        ));
+        )));
     }
     Ok((out, added))
 }
@@ -143,7 +139,7 @@ pub fn replay_gap(
     scenario: &Scenario,
     data: &Dataset,
     rows: &[usize],
-) -> Result<Option<ReplayGap>, String> {
+) -> Result<Option<ReplayGap>, Error> {
     replay_gap_with_progress(robot, scenario, data, rows, &|_| {})
 }
 
@@ -155,30 +151,41 @@ pub fn replay_gap_with_progress(
     data: &Dataset,
     rows: &[usize],
     progress: &dyn Fn(usize),
-) -> Result<Option<ReplayGap>, String> {
+) -> Result<Option<ReplayGap>, Error> {
     if !has_commands(data) {
         return Ok(None);
     }
     let src = data.source();
     let cmd_cols = data.pose_columns("cmd_").expect("checked by has_commands");
     let Some(gt_cols) = data.pose_columns("gt_") else {
-        return Err(format!(
-            "{src}: the replay needs the tracker's ground truth (`gt_x` ... `gt_yaw`) and the log has no complete set of these columns"
+        return Err(Error::new(
+            Location::table(src, 0, None, None),
+            "the replay needs the tracker's ground truth (`gt_x` ... `gt_yaw`) and the log has no complete set of these columns",
+            "log the tracker's pose, or diagnose without the replay",
         ));
     };
     let Some(&last) = rows.last() else {
-        return Err(format!("{src}: replay asked for no row"));
+        return Err(Error::new(
+            Location::table(src, 0, None, None),
+            "replay asked for no row",
+            "ask for at least one row of the log",
+        ));
     };
     if last >= data.len() {
-        return Err(format!(
-            "{src}: replay row {last} is past the log's {} rows",
-            data.len()
+        return Err(Error::new(
+            Location::table(src, 0, None, None),
+            format!("replay row {last} is past the log's {} rows", data.len()),
+            "ask for rows of the log",
         ));
     }
     if let Some(w) = rows.windows(2).find(|w| w[1] <= w[0]) {
-        return Err(format!(
-            "{src}: replay rows must be strictly increasing ({} after {})",
-            w[1], w[0]
+        return Err(Error::new(
+            Location::table(src, 0, None, None),
+            format!(
+                "replay rows must be strictly increasing ({} after {})",
+                w[1], w[0]
+            ),
+            "sort the rows and drop repeated ones",
         ));
     }
     let n = robot.cable_count();
@@ -187,7 +194,7 @@ pub fn replay_gap_with_progress(
 
     let (scen, _) = replay_scenario(robot, scenario)?;
     let mut sim = Simulator::new(robot, &scen, 0)
-        .map_err(|e| format!("replay of scenario `{}`: {e}", scen.name))?;
+        .map_err(|e| e.inside(format_args!("replay of scenario `{}`", scen.name)))?;
     // Sensor latency needs the simulator's sensor history at every row.
     let read_every_row = !sim.perturbations().latency.is_empty();
     let t0 = data.value(0, t_col);
@@ -196,13 +203,13 @@ pub fn replay_gap_with_progress(
     let mut last_cmd: Option<PoseVector> = None;
     let mut commanded = 0usize;
     let mut failures = 0usize;
-    let mut first_error: Option<(usize, SimError)> = None;
+    let mut first_error: Option<(usize, Error)> = None;
     let (mut sum_p, mut sum_o, mut sum_t2, mut n_t) = (0.0, 0.0, 0.0, 0usize);
     let (mut samples, mut failed) = (0usize, 0usize);
     for r in 0..=last {
         let mut ok = true;
         let dt = (data.value(r, t_col) - t0) - sim.time();
-        let mut step = |res: Result<(), SimError>, ok: &mut bool| {
+        let mut step = |res: Result<(), Error>, ok: &mut bool| {
             if let Err(e) = res {
                 *ok = false;
                 if first_error.is_none() {
@@ -269,16 +276,23 @@ pub fn replay_gap_with_progress(
     if let Some((r, e)) = &first_error
         && 2 * failures > commanded.max(1)
     {
-        return Err(format!(
-            "{src}:{} (row {r}): the replay under scenario `{}` failed at {failures} of {commanded} commands; the first failure: {e}",
-            data.line(*r),
-            scen.name
+        return Err(Error::new(
+            Location::table(src, data.line(*r), Some(r + 1), None),
+            format!(
+                "the replay under scenario `{}` failed at {failures} of {commanded} commands; the first failure: {}: {}",
+                scen.name, e.location, e.message
+            ),
+            e.hint.clone(),
         ));
     }
     if samples == 0 {
-        return Err(format!(
-            "{src}: none of the {} requested rows could be compared (ground truth missing or command unreachable)",
-            rows.len()
+        return Err(Error::new(
+            Location::table(src, 0, None, None),
+            format!(
+                "none of the {} requested rows could be compared (ground truth missing or command unreachable)",
+                rows.len()
+            ),
+            "keep the commanded poses inside the robot's workspace and log the ground truth",
         ));
     }
     Ok(Some(ReplayGap {

@@ -23,6 +23,10 @@
 //! | [`cable_law`] | the strain law of a cable (elasticity, toe region) |
 //! | [`catenary`] | Irvine's elastic catenary (sag) |
 //! | [`scenario`] | the effects file: `[[effect]]` tables, `[homing]`, provenance |
+//!
+//! Bad input is reported with the one located error of sheave,
+//! [`sheave_model::Error`]: an effect's check returns it unplaced, and the scenario
+//! places it at the effect's `[[effect]]` table.
 
 #![deny(missing_docs)]
 #![allow(clippy::needless_range_loop)]
@@ -31,14 +35,12 @@ pub mod cable_law;
 pub mod catenary;
 pub mod effects;
 pub mod envelope;
-pub mod error;
 pub mod perturbations;
 pub mod scenario;
 
 pub use cable_law::CableLaw;
 pub use effects::{ApplyContext, Effect, TAGS};
 pub use envelope::Envelope;
-pub use error::EffectsError;
 pub use perturbations::Perturbations;
 pub use scenario::{Homing, Scenario};
 pub use sheave_model::signal::{ChannelGroup, Signal};

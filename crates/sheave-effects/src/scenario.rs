@@ -24,19 +24,18 @@
 //! perfect sensors.
 
 use crate::effects::{ApplyContext, Effect, Perturbations};
-use crate::error::EffectsError;
 use serde::{Deserialize, Serialize};
-use sheave_model::Robot;
 use sheave_model::description::line_column;
+use sheave_model::{Error, Location, Robot};
 use std::path::Path;
 
-/// `file:line:column` of a TOML error: its span when the parser gives one, else the
-/// line of the key an "unknown field" or "missing field" message names when the file
-/// has it, else the file alone (never a made-up `0:0`).
-pub fn toml_location(file: &str, text: &str, e: &toml::de::Error) -> String {
+/// Where a TOML error is (`file:line:column`): its span when the parser gives one,
+/// else the line of the key an "unknown field" message names when the file has it,
+/// else the file alone (never a made-up `0:0`).
+pub fn toml_location(file: &str, text: &str, e: &toml::de::Error) -> Location {
     if let Some(s) = e.span() {
         let (line, col) = line_column(text, s.start);
-        return format!("{file}:{line}:{col}");
+        return Location::text(file, line, col, "");
     }
     let msg = e.message();
     if let Some(rest) = msg.split("unknown field `").nth(1)
@@ -47,11 +46,11 @@ pub fn toml_location(file: &str, text: &str, e: &toml::de::Error) -> String {
             if t.strip_prefix(key)
                 .is_some_and(|r| r.trim_start().starts_with('='))
             {
-                return format!("{file}:{}:{}", k + 1, l.len() - t.len() + 1);
+                return Location::text(file, k + 1, l.len() - t.len() + 1, "");
             }
         }
     }
-    file.to_string()
+    Location::text(file, 0, 0, "")
 }
 
 /// Homing: options for the simulator, and the state at homing where it is known (a
@@ -109,9 +108,10 @@ pub struct Scenario {
     /// The effects, in file order.
     #[serde(default, rename = "effect")]
     pub effects: Vec<Box<dyn Effect>>,
-    /// Where each effect is, for error messages (`file:line:column`).
+    /// Where each effect is, for error messages (`file:line:column` of its
+    /// `[[effect]]` table, or its place in words for a scenario built in code).
     #[serde(skip)]
-    pub locations: Vec<String>,
+    pub locations: Vec<Location>,
     /// The file the scenario was read from (empty for one built in code), for error
     /// messages about the scenario as a whole.
     #[serde(skip)]
@@ -166,7 +166,7 @@ impl Scenario {
     /// A scenario from effects built in code (their locations are "effect k").
     pub fn from_effects(name: &str, effects: Vec<Box<dyn Effect>>) -> Scenario {
         let locations = (0..effects.len())
-            .map(|k| format!("scenario `{name}`, effect {}", k + 1))
+            .map(|k| Location::other(format!("scenario `{name}`, effect {}", k + 1)))
             .collect();
         Scenario {
             name: name.into(),
@@ -183,27 +183,17 @@ impl Scenario {
     }
 
     /// Reads a scenario file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, EffectsError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = sheave_model::description::read_text(path).map_err(|e| {
-            let at = match e.location() {
-                (0, _) => file.clone(),
-                (l, c) => format!("{file}:{l}:{c}"),
-            };
-            EffectsError::new(
-                at,
-                e.message("scenario file"),
-                e.hint(
-                    "check the path; shipped scenarios are in models/scenarios/ of the repository",
-                ),
-            )
-        })?;
+    pub fn load(path: impl AsRef<Path>) -> Result<Scenario, Error> {
+        let (text, file) = sheave_model::description::read_file(
+            path.as_ref(),
+            "scenario file",
+            "shipped scenarios are in models/scenarios/ of the repository",
+        )?;
         Scenario::from_toml_str(&text, &file)
     }
 
     /// Parses a scenario; `file` names it in errors.
-    pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, EffectsError> {
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Scenario, Error> {
         let raw: ScenarioFile = toml::from_str(text).map_err(|e| {
             let location = toml_location(file, text, &e);
             let msg = e.message().trim().replace('\n', " ");
@@ -219,13 +209,13 @@ impl Scenario {
             } else {
                 "correct the TOML at that place (docs/effects.md documents the format)".to_string()
             };
-            EffectsError::new(location, msg, hint)
+            Error::new(location, msg, hint)
         })?;
         let mut effects = Vec::with_capacity(raw.effects.len());
         let mut locations = Vec::with_capacity(raw.effects.len());
         for s in raw.effects {
             let (line, col) = line_column(text, s.span().start);
-            locations.push(format!("{file}:{line}:{col}"));
+            locations.push(Location::text(file, line, col, ""));
             effects.push(s.into_inner());
         }
         Ok(Scenario {
@@ -252,8 +242,16 @@ impl Scenario {
         }
     }
 
+    /// Where the `k`-th effect (0-based) is: its `[[effect]]` table, or `effect k+1`.
+    pub fn effect_location(&self, k: usize) -> Location {
+        self.locations
+            .get(k)
+            .cloned()
+            .unwrap_or_else(|| Location::other(format!("effect {}", k + 1)))
+    }
+
     /// Validates every effect against `robot` and folds them into [`Perturbations`].
-    pub fn perturbations(&self, robot: &Robot) -> Result<Perturbations, EffectsError> {
+    pub fn perturbations(&self, robot: &Robot) -> Result<Perturbations, Error> {
         let mut p = Perturbations::none(robot.cable_count());
         // Effects whose parameters replace, rather than add to, an earlier instance: a
         // second one would silently win while the truth file listed both.
@@ -270,13 +268,8 @@ impl Scenario {
         for (k, e) in self.effects.iter().enumerate() {
             let tag = e.typetag_name();
             if SINGLE.contains(&tag) && self.effects[..k].iter().any(|o| o.typetag_name() == tag) {
-                let loc = self
-                    .locations
-                    .get(k)
-                    .cloned()
-                    .unwrap_or_else(|| format!("effect {}", k + 1));
-                return Err(EffectsError::new(
-                    loc,
+                return Err(Error::new(
+                    self.effect_location(k),
                     format!("effect `{tag}` appears twice in the scenario"),
                     "merge the two into one [[effect]] (per-cable parameters are lists)",
                 ));
@@ -287,26 +280,23 @@ impl Scenario {
                 robot,
                 stream: k as u64 + 1,
             };
-            e.apply(&ctx, &mut p).map_err(|msg| {
-                let loc = self
-                    .locations
-                    .get(k)
-                    .cloned()
-                    .unwrap_or_else(|| format!("effect {}", k + 1));
-                let (what, fix) = match msg.split_once("; ") {
-                    Some((a, b)) => (a.to_string(), b.to_string()),
-                    None => (
-                        msg.clone(),
-                        "see docs/effects.md for the effect's parameters".to_string(),
-                    ),
+            e.apply(&ctx, &mut p).map_err(|err| {
+                let hint = if err.hint.is_empty() {
+                    crate::effects::PARAMS_HINT.to_string()
+                } else {
+                    err.hint
                 };
-                EffectsError::new(loc, format!("effect `{}`: {what}", e.typetag_name()), fix)
+                Error::new(
+                    self.effect_location(k),
+                    format!("effect `{}`: {}", e.typetag_name(), err.message),
+                    hint,
+                )
             })?;
         }
         if let Some(t) = self.homing.tension_target
             && !(t.is_finite() && t > 0.0)
         {
-            return Err(EffectsError::new(
+            return Err(Error::other(
                 self.origin(),
                 format!("homing.tension_target = {t} is not a positive tension"),
                 "give a tension in N inside the cables' limits",

@@ -220,6 +220,17 @@ impl Error {
         Error { location, ..self }
     }
 
+    /// The same error, its place inside `outer` (a run, a step, a grid pose): the
+    /// location becomes `OUTER: WHERE`, or `OUTER` while unplaced. Message and hint
+    /// are kept.
+    pub fn inside(self, outer: impl fmt::Display) -> Self {
+        let location = match &self.location {
+            Location::Unplaced => Location::other(outer.to_string()),
+            inner => Location::other(format!("{outer}: {inner}")),
+        };
+        Error { location, ..self }
+    }
+
     /// The same error with `hint` as its fix.
     pub fn with_hint(self, hint: impl Into<String>) -> Self {
         Error {
@@ -278,5 +289,9 @@ mod tests {
         assert_eq!(e.location.file(), Some("f"));
         assert_eq!(e.location.line(), Some(2));
         assert_eq!(Location::other("x").line(), None);
+        let nested = Error::other("cable 2", "m", "h").inside("run, step 4");
+        assert_eq!(nested.to_string(), "run, step 4: cable 2: m; fix: h");
+        let nested = Error::unplaced("m", "h").inside("run");
+        assert_eq!(nested.to_string(), "run: m; fix: h");
     }
 }

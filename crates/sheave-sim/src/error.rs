@@ -1,8 +1,10 @@
-//! Errors of the simulator. Every error says what is wrong, where (file:line:column,
-//! trajectory sample, cable) and how to fix it, on one line.
+//! Errors of the simulator. [`StaticsError`] says *what* went wrong in the statics;
+//! the simulator reports it as the one located error of sheave,
+//! [`sheave_model::Error`] (what, where: file:line:column, trajectory sample, cable;
+//! and how to fix it, on one line), with a hint chosen by [`statics_error`] or
+//! [`homing_error`].
 
-use sheave_model::GeometryError;
-use std::fmt;
+use sheave_model::{Error, GeometryError, Location};
 
 /// Why a statics problem has no acceptable solution.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -111,100 +113,56 @@ pub enum StaticsError {
 /// the poses cannot help, so the hint names the robot file.
 const MAGNITUDE_HINT: &str = "check the robot file's magnitudes: mass in kg, anchors, pulley radii and home in m, all of a real machine's size (docs/robots.md)";
 
-/// A simulator error: one line with what, where and how to fix it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct SimError {
-    /// Where: a file with line and column, a trajectory sample, a cable.
-    pub location: String,
-    /// What is wrong.
-    pub message: String,
-    /// How to fix it.
-    pub hint: String,
+/// A statics failure at `location`, with the default hint for it.
+pub fn statics_error(location: Location, e: &StaticsError) -> Error {
+    Error::new(location, e.to_string(), statics_hint(e))
 }
 
-impl SimError {
-    /// Builds an error from its three parts.
-    pub fn new(
-        location: impl Into<String>,
-        message: impl Into<String>,
-        hint: impl Into<String>,
-    ) -> Self {
-        SimError {
-            location: location.into(),
-            message: message.into(),
-            hint: hint.into(),
+fn statics_hint(e: &StaticsError) -> &'static str {
+    match e {
+        StaticsError::Geometry(GeometryError::NonFinite { .. }) => MAGNITUDE_HINT,
+        StaticsError::Geometry(_) => {
+            "keep the commanded poses inside the frame, away from the pulleys"
         }
-    }
-
-    /// Wraps a statics failure at `location` with the default hint for it.
-    pub fn statics(location: impl Into<String>, e: &StaticsError) -> Self {
-        let hint = match e {
-            StaticsError::Geometry(GeometryError::NonFinite { .. }) => MAGNITUDE_HINT,
-            StaticsError::Geometry(_) => {
-                "keep the commanded poses inside the frame, away from the pulleys"
-            }
-            StaticsError::NonFinite { .. } | StaticsError::NotConverged { .. } => MAGNITUDE_HINT,
-            StaticsError::NoEquilibrium { .. } | StaticsError::Unstable { .. } => {
-                "keep the commanded pose inside the static workspace (every tension above a few newtons) or shorten the trajectory step"
-            }
-            StaticsError::OutsideWorkspace { .. } => {
-                "move the commanded pose towards the workspace centre, or reduce the commanded yaw"
-            }
-            StaticsError::NoTensionDistribution { .. } => {
-                "move the pose inward or widen the robot's tension limits"
-            }
-            StaticsError::InconsistentRigidLengths { .. } => {
-                "add an `elasticity` effect to the scenario (the robot file's EA values are plausible)"
-            }
-            StaticsError::Overstretched { .. } => {
-                "command longer cables (check the homing and the transmission-ratio parameters)"
-            }
-            StaticsError::Catenary { .. } => {
-                "shorten the commanded length of that cable or move the command inside the workspace"
-            }
-            StaticsError::Invalid(_) => "give finite values in SI units",
-        };
-        SimError::new(location, e.to_string(), hint)
-    }
-}
-
-impl SimError {
-    /// Wraps a statics failure of the homing at the robot's `home` pose: moving a
-    /// commanded pose cannot help there, so the hint names the robot file's `home`
-    /// (or its magnitudes, when they are beyond double precision).
-    pub fn homing(location: impl Into<String>, e: &StaticsError) -> Self {
-        let base = SimError::statics(location, e);
-        let hint = match e {
-            StaticsError::Geometry(GeometryError::NonFinite { .. })
-            | StaticsError::NonFinite { .. }
-            | StaticsError::NotConverged { .. } => base.hint,
-            StaticsError::Geometry(_)
-            | StaticsError::NoEquilibrium { .. }
-            | StaticsError::Unstable { .. }
-            | StaticsError::OutsideWorkspace { .. }
-            | StaticsError::NoTensionDistribution { .. } => {
-                "the platform is homed at the robot file's `home`: choose a `home` inside the static workspace (every cable taut within its limits), or check the robot's mass and tension limits".into()
-            }
-            _ => base.hint,
-        };
-        SimError { hint, ..base }
-    }
-}
-
-impl fmt::Display for SimError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}: {}", self.location, self.message)?;
-        if !self.hint.is_empty() {
-            write!(f, "; fix: {}", self.hint)?;
+        StaticsError::NonFinite { .. } | StaticsError::NotConverged { .. } => MAGNITUDE_HINT,
+        StaticsError::NoEquilibrium { .. } | StaticsError::Unstable { .. } => {
+            "keep the commanded pose inside the static workspace (every tension above a few newtons) or shorten the trajectory step"
         }
-        Ok(())
+        StaticsError::OutsideWorkspace { .. } => {
+            "move the commanded pose towards the workspace centre, or reduce the commanded yaw"
+        }
+        StaticsError::NoTensionDistribution { .. } => {
+            "move the pose inward or widen the robot's tension limits"
+        }
+        StaticsError::InconsistentRigidLengths { .. } => {
+            "add an `elasticity` effect to the scenario (the robot file's EA values are plausible)"
+        }
+        StaticsError::Overstretched { .. } => {
+            "command longer cables (check the homing and the transmission-ratio parameters)"
+        }
+        StaticsError::Catenary { .. } => {
+            "shorten the commanded length of that cable or move the command inside the workspace"
+        }
+        StaticsError::Invalid(_) => "give finite values in SI units",
     }
 }
 
-impl std::error::Error for SimError {}
-
-impl From<sheave_effects::EffectsError> for SimError {
-    fn from(e: sheave_effects::EffectsError) -> Self {
-        SimError::new(e.location, e.message, e.hint)
-    }
+/// A statics failure of the homing at the robot's `home` pose, at `location`: moving
+/// a commanded pose cannot help there, so the hint names the robot file's `home` (or
+/// its magnitudes, when they are beyond double precision).
+pub fn homing_error(location: Location, e: &StaticsError) -> Error {
+    let hint = match e {
+        StaticsError::Geometry(GeometryError::NonFinite { .. })
+        | StaticsError::NonFinite { .. }
+        | StaticsError::NotConverged { .. } => statics_hint(e),
+        StaticsError::Geometry(_)
+        | StaticsError::NoEquilibrium { .. }
+        | StaticsError::Unstable { .. }
+        | StaticsError::OutsideWorkspace { .. }
+        | StaticsError::NoTensionDistribution { .. } => {
+            "the platform is homed at the robot file's `home`: choose a `home` inside the static workspace (every cable taut within its limits), or check the robot's mass and tension limits"
+        }
+        _ => statics_hint(e),
+    };
+    Error::new(location, e.to_string(), hint)
 }

@@ -22,7 +22,7 @@ pub mod trajectory;
 pub use sheave_effects::{catenary, effects, envelope, scenario};
 
 pub use dataset::{Dataset, HomingTruth, Sample, Truth};
-pub use error::{SimError, StaticsError};
+pub use error::StaticsError;
 pub use sanity::{SanityLimits, SanityReport};
 pub use scenario::Scenario;
 pub use sheave_effects::{ChannelGroup, Effect, Envelope, Perturbations, Signal};

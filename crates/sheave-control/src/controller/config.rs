@@ -1,8 +1,8 @@
 //! The DCLM controller's parameters and its FK timing figures.
 
-use crate::error::ControlError;
 use crate::fk::LengthModel;
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 
 /// Parameters of the DCLM correction controller. All SI.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,12 +64,12 @@ impl DclmConfig {
     }
 
     /// Checks the parameters.
-    pub fn validate(&self) -> Result<(), ControlError> {
-        let pos = |v: f64, name: &str, hint: &str| -> Result<(), ControlError> {
+    pub fn validate(&self) -> Result<(), Error> {
+        let pos = |v: f64, name: &str, hint: &str| -> Result<(), Error> {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(ControlError::new(
+                Err(Error::other(
                     "DCLM controller configuration",
                     format!("`{name}` = {v} must be positive and finite"),
                     hint.to_string(),
@@ -99,7 +99,7 @@ impl DclmConfig {
             "give LPF1's time constant in s",
         )?;
         if self.latency > self.cycle * (1.0 + 1e-9) || self.tick > self.cycle * (1.0 + 1e-9) {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "DCLM controller configuration",
                 format!(
                     "latency {} s and tick {} s must not exceed the cycle {} s",
@@ -109,7 +109,7 @@ impl DclmConfig {
             ));
         }
         if self.gain >= 2.0 {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "DCLM controller configuration",
                 format!("gain K_I = {} makes the integrator unstable", self.gain),
                 "use 0 < K_I < 1 (the paper: 0.4)",

@@ -1,9 +1,9 @@
 //! The DCLM correction controller (Fig. 3, Eq. 2, Eq. 3 of the DCLM paper).
 
 use super::{DclmConfig, FkTiming};
-use crate::error::ControlError;
 use crate::fk::{ForwardKinematics, LengthModel, model_lengths};
 use crate::laser::Lpf1;
+use sheave_model::Error;
 use sheave_model::{PoseFrame, PoseVector, Robot};
 use std::time::Instant;
 
@@ -40,7 +40,7 @@ impl DclmController {
     /// The controller of `robot` (every cable needs a `[cable.laser]`; the offsets
     /// start at the robot file's `laser.offset`, see
     /// [`DclmController::calibrate_offsets`]).
-    pub fn new(robot: &Robot, cfg: DclmConfig) -> Result<DclmController, ControlError> {
+    pub fn new(robot: &Robot, cfg: DclmConfig) -> Result<DclmController, Error> {
         cfg.validate()?;
         let n = robot.cable_count();
         let mut offsets = Vec::with_capacity(n);
@@ -48,7 +48,7 @@ impl DclmController {
             match &c.sensors.laser {
                 Some(l) => offsets.push(l.offset),
                 None => {
-                    return Err(ControlError::new(
+                    return Err(Error::other(
                         format!("robot `{}`, cable {}", robot.name(), c.index),
                         "the DCLM controller needs a laser on every cable",
                         "add a [cable.laser] table to every cable of the robot file",
@@ -93,14 +93,10 @@ impl DclmController {
     /// with the platform at `home` and the lasers (averaged) reading `laser`, the
     /// offset makes Eq. 2 return the model's lengths there. This also absorbs each
     /// DL50's constant bias.
-    pub fn calibrate_offsets(
-        &mut self,
-        home: &PoseVector,
-        laser: &[f64],
-    ) -> Result<(), ControlError> {
+    pub fn calibrate_offsets(&mut self, home: &PoseVector, laser: &[f64]) -> Result<(), Error> {
         let n = self.offsets.len();
         if laser.len() != n || laser.iter().any(|v| !v.is_finite()) {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 "DCLM offset calibration at the home pose",
                 format!("{} laser readings (need {n} finite ones)", laser.len()),
                 "average every laser at the home pose and pass one reading per cable",
@@ -178,13 +174,13 @@ impl DclmController {
     }
 
     /// `l_d` and `beta_d r` at `x_d` into the buffers.
-    fn reference(&mut self, x_d: &PoseVector) -> Result<(), ControlError> {
+    fn reference(&mut self, x_d: &PoseVector) -> Result<(), Error> {
         match self.cfg.model {
             LengthModel::Pulley => {
                 let frame = PoseFrame::new(x_d);
                 for (k, c) in self.robot.cables().iter().enumerate() {
                     let (st, _) = c.evaluate(&frame).map_err(|e| {
-                        ControlError::new(
+                        Error::other(
                             format!("IK at the desired pose {:?}", x_d.as_slice()),
                             e.to_string(),
                             "keep the desired pose inside the frame, away from the pulleys",
@@ -205,22 +201,17 @@ impl DclmController {
     /// One controller tick at time `t` (s) with desired pose `x_d` and the laser
     /// readings `laser` (m, sample-and-hold output of the DL50s). Returns the
     /// commanded encoder lengths `l_d + u(t)` (m).
-    pub fn tick(
-        &mut self,
-        t: f64,
-        x_d: &PoseVector,
-        laser: &[f64],
-    ) -> Result<&[f64], ControlError> {
+    pub fn tick(&mut self, t: f64, x_d: &PoseVector, laser: &[f64]) -> Result<&[f64], Error> {
         let n = self.offsets.len();
         if laser.len() != n {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("DCLM tick at t = {t} s"),
                 format!("{} laser readings for {n} cables", laser.len()),
                 "pass one reading per cable",
             ));
         }
         if let Some(k) = laser.iter().position(|v| !v.is_finite()) {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("DCLM tick at t = {t} s, laser of cable {}", k + 1),
                 format!("reading {} is not finite", laser[k]),
                 "check the sensor (a missing reading cannot be corrected)",
@@ -228,7 +219,7 @@ impl DclmController {
         }
         let dt = self.last_tick.map_or(0.0, |p| t - p);
         if dt < 0.0 || !t.is_finite() {
-            return Err(ControlError::new(
+            return Err(Error::other(
                 format!("DCLM tick at t = {t} s"),
                 format!(
                     "time goes backwards or is not finite (last tick {:?} s)",
@@ -277,15 +268,10 @@ impl DclmController {
                     Err(_) => {
                         self.timing.cold_starts += 1;
                         self.fk.solve_cold(&self.l_hat).map_err(|e| {
-                            ControlError::new(
-                                format!(
-                                    "DCLM cycle {} at t = {t} s: {}",
-                                    self.timing.cycles + 1,
-                                    e.location
-                                ),
-                                e.message,
-                                e.hint,
-                            )
+                            e.inside(format_args!(
+                                "DCLM cycle {} at t = {t} s",
+                                self.timing.cycles + 1
+                            ))
                         })?
                     }
                 };
@@ -455,7 +441,7 @@ mod tests {
         let mut l = laser_of(&r, &x, 0.0);
         l[4] = f64::NAN;
         let e = c.tick(0.0, &x, &l).unwrap_err();
-        assert!(e.location.contains("cable 5"), "{e}");
+        assert!(e.location.to_string().contains("cable 5"), "{e}");
         assert!(c.tick(0.0, &x, &l[..3]).is_err());
         assert!(c.calibrate_offsets(&x, &[0.0; 2]).is_err());
     }

@@ -33,8 +33,8 @@ mod dclm;
 pub use config::{DclmConfig, FkTiming};
 pub use dclm::DclmController;
 
-use crate::error::ControlError;
 use crate::fk::{LengthModel, model_lengths};
+use sheave_model::Error;
 use sheave_model::{PoseVector, Robot};
 
 /// The standard controller (the grey area of Fig. 3): `l_d = IK(x_d)`, no feedback.
@@ -54,7 +54,7 @@ impl StandardController {
     }
 
     /// Commanded lengths for the desired pose `x_d` (written to `out`, m).
-    pub fn command(&self, x_d: &PoseVector, out: &mut [f64]) -> Result<(), ControlError> {
+    pub fn command(&self, x_d: &PoseVector, out: &mut [f64]) -> Result<(), Error> {
         model_lengths(&self.robot, self.model, x_d, out)
     }
 }

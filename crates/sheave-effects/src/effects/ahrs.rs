@@ -6,6 +6,7 @@ use super::{
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::{Robot, rotation_rpy};
 
 /// `ahrs_misalignment`: the AHRS is mounted rotated on the platform.
@@ -24,7 +25,7 @@ impl Effect for AhrsMisalignment {
     fn origin(&self) -> &'static str {
         "the AHRS housing is not aligned with the platform frame: it reports R R_m instead of R"
     }
-    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         finite(&self.rpy, "rpy")?;
         p.ahrs_misalignment *= rotation_rpy(self.rpy[0], self.rpy[1], self.rpy[2]);
         Ok(())
@@ -56,7 +57,7 @@ impl Effect for AhrsBias {
     fn origin(&self) -> &'static str {
         "gyro and accelerometer biases of the AHRS filter leave constant angle offsets"
     }
-    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         finite(&self.bias, "bias")?;
         p.ahrs_bias += Vector3::from(self.bias);
         Ok(())
@@ -85,7 +86,7 @@ impl Effect for AhrsNoise {
     fn origin(&self) -> &'static str {
         "sensor noise of the AHRS (the tension-aware paper's constant StDs 0.30, 0.16, 0.35 deg)"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         nonneg(&self.std, "std")?;
         within(
             &self.std,
@@ -120,7 +121,7 @@ impl Effect for YawDrift {
     fn origin(&self) -> &'static str {
         "integrated gyro bias makes the heading drift when the magnetometer is disturbed or disabled"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         within(
             &[self.rate],
             "rate",

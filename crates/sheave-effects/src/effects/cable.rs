@@ -2,7 +2,9 @@
 //! ropes), sag under its own weight, and creep under load (docs/effects.md).
 
 use super::{ApplyContext, CreepParams, Effect, Perturbations, Signal, finite, nonneg, per_cable};
+use super::{PARAMS_HINT, bad};
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
 /// `elasticity`: cables stretch under load.
@@ -27,12 +29,13 @@ impl Effect for Elasticity {
     fn origin(&self) -> &'static str {
         "cables are elastic members: tension = EA/L0 * max(0, l - L0), optionally with the soft toe region of fibre ropes"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.stiffness, "stiffness")?;
         finite(&self.stiffness, "stiffness")?;
         if let Some(k) = self.stiffness.iter().position(|&x| x <= 0.0) {
-            return Err(format!(
-                "`stiffness[{k}]` must be positive (EA in N, e.g. 1e5)"
+            return Err(bad(
+                format!("`stiffness[{k}]` must be positive (EA in N, e.g. 1e5)"),
+                PARAMS_HINT,
             ));
         }
         p.stiffness = Some(self.stiffness.clone());
@@ -44,11 +47,19 @@ impl Effect for Elasticity {
                 nonneg(s, "toe_strain")?;
                 finite(t, "toe_tension")?;
                 if let Some(k) = t.iter().position(|&x| x <= 0.0) {
-                    return Err(format!("`toe_tension[{k}]` must be positive (N)"));
+                    return Err(bad(
+                        format!("`toe_tension[{k}]` must be positive (N)"),
+                        PARAMS_HINT,
+                    ));
                 }
                 p.toe = Some(s.iter().copied().zip(t.iter().copied()).collect());
             }
-            _ => return Err("give both `toe_strain` and `toe_tension`, or neither".into()),
+            _ => {
+                return Err(bad(
+                    "give both `toe_strain` and `toe_tension`, or neither",
+                    PARAMS_HINT,
+                ));
+            }
         }
         Ok(())
     }
@@ -70,7 +81,7 @@ impl Effect for Sag {
     fn origin(&self) -> &'static str {
         "cable weight makes each cable hang as Irvine's elastic catenary, changing the end forces on the platform"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.weight_per_length, "weight_per_length")?;
         nonneg(&self.weight_per_length, "weight_per_length")?;
         p.sag = Some(self.weight_per_length.clone());
@@ -113,13 +124,16 @@ impl Effect for Creep {
     fn origin(&self) -> &'static str {
         "visco-elastic creep of (fibre) cables: the unstretched length grows with time under load"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.compliance, "compliance")?;
         per_cable(ctx.robot, &self.retardation_time, "retardation_time")?;
         nonneg(&self.compliance, "compliance")?;
         finite(&self.retardation_time, "retardation_time")?;
         if let Some(k) = self.retardation_time.iter().position(|&t| t <= 0.0) {
-            return Err(format!("`retardation_time[{k}]` must be positive (s)"));
+            return Err(bad(
+                format!("`retardation_time[{k}]` must be positive (s)"),
+                PARAMS_HINT,
+            ));
         }
         p.creep = Some((
             self.compliance

@@ -1,11 +1,13 @@
 //! Effects of the winch and its encoder: the transmission ratio and the homing
 //! offset, each either in the reading or inside the position loop.
 
+use super::bad;
 use super::{
     ApplyContext, Effect, MAX_LENGTH_ERROR, Perturbations, Signal, finite, nonzero_cables,
     per_cable, within,
 };
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
 fn default_false() -> bool {
@@ -38,13 +40,16 @@ impl Effect for TransmissionRatio {
     fn origin(&self) -> &'static str {
         "the drum/gear kinematics differ from the nominal metres-per-count (the Bologna lab once found 1.4-2.6 %)"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.errors, "errors")?;
         finite(&self.errors, "errors")?;
         if let Some(k) = self.errors.iter().position(|&x| x <= -0.5 || x >= 0.5) {
-            return Err(format!(
-                "`errors[{k}]` = {} is not a plausible relative ratio error; give a fraction like 0.02",
-                self.errors[k]
+            return Err(bad(
+                format!(
+                    "`errors[{k}]` = {} is not a plausible relative ratio error",
+                    self.errors[k]
+                ),
+                "give a fraction like 0.02",
             ));
         }
         let t = if self.in_drive {
@@ -82,7 +87,7 @@ impl Effect for HomingOffset {
     fn origin(&self) -> &'static str {
         "the home pose used to zero the encoders is not exactly where the platform was"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.offsets, "offsets")?;
         within(
             &self.offsets,

@@ -1,14 +1,16 @@
 //! Geometry calibration effects: frame anchors (pulleys), platform anchors and
 //! pulley radii not where the robot file says.
 
+use super::bad;
 use super::{
     ApplyContext, Effect, MAX_LENGTH_ERROR, Perturbations, Signal, finite, per_cable, within,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
-fn vec3s(robot: &Robot, v: &[[f64; 3]], key: &str) -> Result<Vec<Vector3<f64>>, String> {
+fn vec3s(robot: &Robot, v: &[[f64; 3]], key: &str) -> Result<Vec<Vector3<f64>>, Error> {
     per_cable(robot, v, key)?;
     let flat: Vec<f64> = v.iter().flatten().copied().collect();
     finite(&flat, key)?;
@@ -38,7 +40,7 @@ impl Effect for FrameAnchorError {
     fn origin(&self) -> &'static str {
         "frame-anchor (pulley entry point) positions are known only to the accuracy of the geometric calibration"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         for (a, b) in p
             .frame_anchor
             .iter_mut()
@@ -66,7 +68,7 @@ impl Effect for PlatformAnchorError {
     fn origin(&self) -> &'static str {
         "platform-anchor positions are known only to the accuracy of the platform's manufacture and calibration"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         for (a, b) in p
             .platform_anchor
             .iter_mut()
@@ -94,21 +96,24 @@ impl Effect for PulleyRadiusError {
     fn origin(&self) -> &'static str {
         "the cable's centre line runs at a radius set by groove wear and cable diameter, not the drawing's"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.errors, "errors")?;
         finite(&self.errors, "errors")?;
         for (k, c) in ctx.robot.cables().iter().enumerate() {
             let r = c.anchor.radius();
             if self.errors[k] != 0.0 && r == 0.0 {
-                return Err(format!(
-                    "cable {} has a point anchor (no pulley); set `errors[{k}] = 0`",
-                    c.index
+                return Err(bad(
+                    format!("cable {} has a point anchor (no pulley)", c.index),
+                    format!("set `errors[{k}] = 0`"),
                 ));
             }
             if r + p.pulley_radius[k] + self.errors[k] <= 0.0 {
-                return Err(format!(
-                    "`errors[{k}]` makes the radius of cable {} non-positive; give an error above -{r} m",
-                    c.index
+                return Err(bad(
+                    format!(
+                        "`errors[{k}]` makes the radius of cable {} non-positive",
+                        c.index
+                    ),
+                    format!("give an error above -{r} m"),
                 ));
             }
         }

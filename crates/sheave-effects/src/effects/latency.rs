@@ -1,7 +1,9 @@
 //! Timing effects: a channel group reported late.
 
+use super::bad;
 use super::{ApplyContext, ChannelGroup, Effect, Perturbations, Signal, finite};
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
 /// `latency`: a channel group is reported late (sample-and-hold of older values).
@@ -27,14 +29,14 @@ impl Effect for Latency {
     fn origin(&self) -> &'static str {
         "bus and filter delays: a sensor's value is reported some time after it was true"
     }
-    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, _ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         // Either sign: the estimator models a group that is early against the others
         // (the simulator, which cannot read the future, refuses a negative delay).
         finite(&[self.delay], "delay")?;
         if self.delay.abs() > 10.0 {
-            return Err(format!(
-                "`delay` = {} s is not a plausible latency; give a delay within +-10 s",
-                self.delay
+            return Err(bad(
+                format!("`delay` = {} s is not a plausible latency", self.delay),
+                "give a delay within +-10 s",
             ));
         }
         p.latency.push((self.channel, self.delay));

@@ -5,6 +5,7 @@ use super::{
     within,
 };
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
 /// `load_cell_offset`: load-cell zero offsets.
@@ -23,7 +24,7 @@ impl Effect for LoadCellOffset {
     fn origin(&self) -> &'static str {
         "load-cell zero drift (temperature, mounting preload)"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.offsets, "offsets")?;
         tension_scale(ctx.robot, &self.offsets, "offsets")?;
         for (a, b) in p.load_cell_offset.iter_mut().zip(&self.offsets) {
@@ -49,7 +50,7 @@ impl Effect for LoadCellGain {
     fn origin(&self) -> &'static str {
         "load-cell calibration factor error and the pulley's deflection geometry"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.errors, "errors")?;
         within(
             &self.errors,
@@ -81,7 +82,7 @@ impl Effect for LoadCellNoise {
     fn origin(&self) -> &'static str {
         "electrical noise and vibration on the load-cell bridge (IRMA4U: ~5 N accuracy)"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.std, "std")?;
         nonneg(&self.std, "std")?;
         tension_scale(ctx.robot, &self.std, "std")?;

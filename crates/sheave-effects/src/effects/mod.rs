@@ -27,8 +27,8 @@
 
 use crate::envelope::Envelope;
 pub use crate::perturbations::{CreepParams, PayloadParams, Perturbations, TensionNoiseParams};
-use sheave_model::Robot;
 pub use sheave_model::signal::{ChannelGroup, Signal};
+use sheave_model::{Error, Robot};
 use std::fmt;
 
 mod ahrs;
@@ -68,39 +68,52 @@ pub trait Effect: fmt::Debug + Send + Sync {
     /// Its physical origin, one sentence.
     fn origin(&self) -> &'static str;
     /// Validates the parameters against the robot and folds them into `p`. The error
-    /// says what is wrong and how to fix it (the caller adds where).
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String>;
+    /// says what is wrong and how to fix it, unplaced: the scenario places it at the
+    /// effect's `[[effect]]` table ([`Error::at`]).
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error>;
 }
 
-fn per_cable<T>(robot: &Robot, v: &[T], key: &str) -> Result<(), String> {
+/// The hint of a parameter error that has no better one.
+pub const PARAMS_HINT: &str = "see docs/effects.md for the effect's parameters";
+
+/// A bad parameter: what is wrong and how to fix it, unplaced (the scenario places it).
+fn bad(what: impl Into<String>, fix: impl Into<String>) -> Error {
+    Error::unplaced(what, fix)
+}
+
+fn per_cable<T>(robot: &Robot, v: &[T], key: &str) -> Result<(), Error> {
     if v.len() == robot.cable_count() {
         Ok(())
     } else {
-        Err(format!(
-            "`{key}` has {} entries but robot `{}` has {} cables; give one value per cable, in index order",
-            v.len(),
-            robot.name(),
-            robot.cable_count()
+        Err(bad(
+            format!(
+                "`{key}` has {} entries but robot `{}` has {} cables",
+                v.len(),
+                robot.name(),
+                robot.cable_count()
+            ),
+            "give one value per cable, in index order",
         ))
     }
 }
 
-fn finite(v: &[f64], key: &str) -> Result<(), String> {
+fn finite(v: &[f64], key: &str) -> Result<(), Error> {
     match v.iter().position(|x| !x.is_finite()) {
         None => Ok(()),
-        Some(k) => Err(format!(
-            "`{key}[{k}]` is not finite; give a finite value in SI units"
+        Some(k) => Err(bad(
+            format!("`{key}[{k}]` is not finite"),
+            "give a finite value in SI units",
         )),
     }
 }
 
-fn nonneg(v: &[f64], key: &str) -> Result<(), String> {
+fn nonneg(v: &[f64], key: &str) -> Result<(), Error> {
     finite(v, key)?;
     match v.iter().position(|&x| x < 0.0) {
         None => Ok(()),
-        Some(k) => Err(format!(
-            "`{key}[{k}]` = {} is negative; give a value >= 0",
-            v[k]
+        Some(k) => Err(bad(
+            format!("`{key}[{k}]` = {} is negative", v[k]),
+            "give a value >= 0",
         )),
     }
 }
@@ -117,7 +130,7 @@ pub fn show(v: f64) -> String {
 
 /// Refuses a magnitude beyond the plausible range `|v| <= max` (docs/effects.md,
 /// "Plausible ranges"): the error names the entry, the range and why.
-fn within(v: &[f64], key: &str, max: f64, unit: &str, why: &str) -> Result<(), String> {
+fn within(v: &[f64], key: &str, max: f64, unit: &str, why: &str) -> Result<(), Error> {
     finite(v, key)?;
     let unit = if unit.is_empty() {
         String::new()
@@ -126,9 +139,12 @@ fn within(v: &[f64], key: &str, max: f64, unit: &str, why: &str) -> Result<(), S
     };
     match v.iter().position(|x| x.abs() > max) {
         None => Ok(()),
-        Some(k) => Err(format!(
-            "`{key}[{k}]` = {}{unit} is outside the plausible range -{max}..{max}{unit} ({why}); give a value within it",
-            show(v[k])
+        Some(k) => Err(bad(
+            format!(
+                "`{key}[{k}]` = {}{unit} is outside the plausible range -{max}..{max}{unit} ({why})",
+                show(v[k])
+            ),
+            "give a value within it",
         )),
     }
 }
@@ -153,18 +169,21 @@ fn envelope_within(
     key: &str,
     max: f64,
     unit: &str,
-) -> Result<(), String> {
+) -> Result<(), Error> {
     for (k, (e, c)) in envelopes.iter().zip(robot.cables()).enumerate() {
-        e.validate()?;
+        e.validate().map_err(|m| bad(m, PARAMS_HINT))?;
         for j in 0..=100 {
             let tau = c.tension_max * j as f64 / 100.0;
             let v = e.eval(tau);
             if !(v.is_finite() && v <= max) {
-                return Err(format!(
-                    "`{key}[{k}]` reaches {} {unit} at a tension of {tau} N (cable {} limits up to {} N), outside the plausible range 0..{max} {unit}; give coefficients that keep the envelope within it",
-                    show(v),
-                    c.index,
-                    c.tension_max
+                return Err(bad(
+                    format!(
+                        "`{key}[{k}]` reaches {} {unit} at a tension of {tau} N (cable {} limits up to {} N), outside the plausible range 0..{max} {unit}",
+                        show(v),
+                        c.index,
+                        c.tension_max
+                    ),
+                    "give coefficients that keep the envelope within it",
                 ));
             }
         }
@@ -174,15 +193,18 @@ fn envelope_within(
 
 /// Refuses a tension error (noise or offset) larger than the cable's `tension_max`
 /// (assumed: such a load cell says nothing about the tension).
-fn tension_scale(robot: &Robot, v: &[f64], key: &str) -> Result<(), String> {
+fn tension_scale(robot: &Robot, v: &[f64], key: &str) -> Result<(), Error> {
     finite(v, key)?;
     for (k, (x, c)) in v.iter().zip(robot.cables()).enumerate() {
         if x.abs() > c.tension_max {
-            return Err(format!(
-                "`{key}[{k}]` = {} N is outside the plausible range -{t}..{t} N (cable {}'s `tension_max`; assumed: a larger error leaves no information on the tension); give a value within it",
-                show(*x),
-                c.index,
-                t = c.tension_max
+            return Err(bad(
+                format!(
+                    "`{key}[{k}]` = {} N is outside the plausible range -{t}..{t} N (cable {}'s `tension_max`; assumed: a larger error leaves no information on the tension)",
+                    show(*x),
+                    c.index,
+                    t = c.tension_max
+                ),
+                "give a value within it",
             ));
         }
     }
@@ -199,10 +221,13 @@ fn nonzero_cables(robot: &Robot, v: &[f64], f: fn(usize) -> Signal) -> Vec<Signa
         .collect()
 }
 
-fn check_correlation(t: Option<f64>) -> Result<(), String> {
+fn check_correlation(t: Option<f64>) -> Result<(), Error> {
     match t {
-        Some(t) if !(t.is_finite() && t > 0.0) => Err(format!(
-            "`correlation_time` = {t} must be a positive time in s (omit it for white noise)"
+        Some(t) if !(t.is_finite() && t > 0.0) => Err(bad(
+            format!(
+                "`correlation_time` = {t} must be a positive time in s (omit it for white noise)"
+            ),
+            PARAMS_HINT,
         )),
         _ => Ok(()),
     }

@@ -5,8 +5,10 @@ use super::{
     ApplyContext, ChannelGroup, Effect, MAX_ANGLE_ERROR, MAX_LENGTH_ERROR, Perturbations, Signal,
     TensionNoiseParams, check_correlation, envelope_within, nonneg, per_cable, within,
 };
+use super::{PARAMS_HINT, bad};
 use crate::envelope::Envelope;
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
 /// `tracker_noise`: noise of the external ground-truth tracker.
@@ -34,7 +36,7 @@ impl Effect for TrackerNoise {
     fn origin(&self) -> &'static str {
         "the ground truth is itself a measurement (Vicon markers +-0.2 mm, Leica AT960 +-(15 um + 6 um/m))"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         nonneg(&[self.position_std], "position_std")?;
         nonneg(&[self.rotation_std], "rotation_std")?;
         within(
@@ -86,12 +88,15 @@ impl Effect for TensionNoise {
     fn origin(&self) -> &'static str {
         "at low tension, sag and backlash degrade cable-length and swivel-angle readings (the tension-aware paper)"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         if !matches!(
             self.channel,
             ChannelGroup::Length | ChannelGroup::Swivel | ChannelGroup::Laser
         ) {
-            return Err("`channel` must be `length`, `swivel` or `laser`".into());
+            return Err(bad(
+                "`channel` must be `length`, `swivel` or `laser`",
+                PARAMS_HINT,
+            ));
         }
         per_cable(ctx.robot, &self.envelopes, "envelopes")?;
         let (max, unit) = if self.channel == ChannelGroup::Swivel {

@@ -1,10 +1,12 @@
 //! A payload added to the platform.
 
+use super::bad;
 use super::{
     ApplyContext, Effect, PayloadParams, Perturbations, Signal, finite, nonneg, show, within,
 };
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
 fn default_true() -> bool {
@@ -34,7 +36,7 @@ impl Effect for Payload {
     fn origin(&self) -> &'static str {
         "an external load on the platform (the DCLM experiment's 73 kg) changes every tension and stretches the cables"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         nonneg(&[self.mass], "mass")?;
         finite(&self.center_of_gravity, "center_of_gravity")?;
         let carry: f64 = ctx
@@ -45,9 +47,12 @@ impl Effect for Payload {
             .sum::<f64>()
             / 9.80665;
         if self.mass > carry {
-            return Err(format!(
-                "`mass` = {} kg is more than the {carry:.1} kg all cables at their `tension_max` could hold (plausible range 0..{carry:.1} kg); give the payload in kg",
-                show(self.mass)
+            return Err(bad(
+                format!(
+                    "`mass` = {} kg is more than the {carry:.1} kg all cables at their `tension_max` could hold (plausible range 0..{carry:.1} kg)",
+                    show(self.mass)
+                ),
+                "give the payload in kg",
             ));
         }
         within(
@@ -58,7 +63,10 @@ impl Effect for Payload {
             "assumed: a payload's centre of gravity lies within metres of the platform",
         )?;
         if p.payload.is_some() {
-            return Err("a scenario takes one `payload` effect; merge them into one".into());
+            return Err(bad(
+                "a scenario takes one `payload` effect",
+                "merge them into one",
+            ));
         }
         p.payload = Some(PayloadParams {
             mass: self.mass,

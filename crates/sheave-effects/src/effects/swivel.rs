@@ -5,6 +5,7 @@ use super::{
 };
 use crate::envelope::Envelope;
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use sheave_model::Robot;
 
 /// `swivel_offset`: the swivel encoder's zero is off.
@@ -23,7 +24,7 @@ impl Effect for SwivelOffset {
     fn origin(&self) -> &'static str {
         "the swivel encoder is mounted with its zero not exactly at the pulley frame's i axis"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.offsets, "offsets")?;
         finite(&self.offsets, "offsets")?;
         for (a, b) in p.swivel_offset.iter_mut().zip(&self.offsets) {
@@ -55,7 +56,7 @@ impl Effect for SwivelFriction {
     fn origin(&self) -> &'static str {
         "bearing friction and backlash of the swivel axis: a slack cable cannot turn the pulley, so the angle lags"
     }
-    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), String> {
+    fn apply(&self, ctx: &ApplyContext<'_>, p: &mut Perturbations) -> Result<(), Error> {
         per_cable(ctx.robot, &self.envelopes, "envelopes")?;
         envelope_within(
             ctx.robot,

@@ -9,13 +9,13 @@
 //! let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 //! let robot = Robot::load(format!("{dir}/robots/irma4u.toml")).unwrap();
 //! let model = EffectModel::load(&robot, format!("{dir}/models/scenarios/irma4u-homing-offset.toml")).unwrap();
-//! let ch = EffectChanges::at(&robot, &model, &robot.home, 0.0).unwrap();
+//! let ch = EffectChanges::at(&robot, &model, robot.home(), 0.0).unwrap();
 //! assert!(ch.readings.iter().any(|r| r.change() != 0.0));
 //! ```
 
 use super::{EffectModel, RowEffects, static_tensions};
 use crate::channel::{Builtin, EvalError};
-use sheave_effects::{EffectsError, Signal};
+use sheave_effects::Signal;
 use sheave_model::{GeometryError, Pose, Robot};
 
 /// One reading with and without the effects.
@@ -52,7 +52,7 @@ pub struct EffectChanges {
 pub enum ChangesError {
     /// The nominal model could not be built for the robot.
     #[error("{0}")]
-    Nominal(#[from] EffectsError),
+    Nominal(#[from] sheave_model::Error),
     /// The nominal static tensions fail at the pose.
     #[error("at the pose: {0}")]
     Tensions(GeometryError),

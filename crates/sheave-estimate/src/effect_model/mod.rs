@@ -21,8 +21,10 @@ pub use prepare::{Prepared, shift_column, time_runs};
 
 use crate::channel::{Builtin, EvalContext, EvalError};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
-use sheave_effects::{CableLaw, EffectsError, Homing, Scenario};
-use sheave_model::{GeometryOffsets, Pose, PoseFrame, PoseVector, Robot, rotation_rpy};
+use sheave_effects::{CableLaw, Homing, Scenario};
+use sheave_model::{
+    Error, GeometryOffsets, Location, Pose, PoseFrame, PoseVector, Robot, rotation_rpy,
+};
 
 /// Standard gravity (m/s^2), `docs/kinematics.md`.
 const G0: f64 = 9.80665;
@@ -77,21 +79,19 @@ impl HomingReference {
     /// pose, tensions the nominal static tensions at the pose (least squares for
     /// fewer than six cables; Pott's closed form around `tension_target`, default the
     /// middle of the limits, otherwise; assumed).
-    pub fn resolve(robot: &Robot, homing: &Homing, file: &str) -> Result<Self, EffectsError> {
+    pub fn resolve(robot: &Robot, homing: &Homing, file: &str) -> Result<Self, Error> {
         let n = robot.cable_count();
-        let check = |v: &Option<Vec<f64>>, key: &str| -> Result<(), EffectsError> {
+        let check = |v: &Option<Vec<f64>>, key: &str| -> Result<(), Error> {
             match v {
-                Some(v) if v.len() != n || v.iter().any(|x| !x.is_finite()) => {
-                    Err(EffectsError::new(
-                        file,
-                        format!(
-                            "`homing.{key}` has {} entries (or a non-finite one) but robot `{}` has {n} cables",
-                            v.len(),
-                            robot.name()
-                        ),
-                        "give one finite value per cable, in index order, or leave the key out",
-                    ))
-                }
+                Some(v) if v.len() != n || v.iter().any(|x| !x.is_finite()) => Err(Error::new(
+                    Location::text(file, 0, 0, ""),
+                    format!(
+                        "`homing.{key}` has {} entries (or a non-finite one) but robot `{}` has {n} cables",
+                        v.len(),
+                        robot.name()
+                    ),
+                    "give one finite value per cable, in index order, or leave the key out",
+                )),
                 _ => Ok(()),
             }
         };
@@ -106,8 +106,8 @@ impl HomingReference {
             .map(|p| PoseVector::from_column_slice(&p))
             .unwrap_or(pose);
         let geometry = |e: sheave_model::GeometryError| {
-            EffectsError::new(
-                file,
+            Error::new(
+                Location::text(file, 0, 0, ""),
                 format!("the homing pose is outside the robot's geometry: {e}"),
                 "check `homing.pose` and the robot file's `home`",
             )
@@ -223,13 +223,13 @@ impl EffectModel {
     /// The model of an effects file (scenario, truth file or diagnosis result) for
     /// `robot`. Noise-like effects change no prediction: each is listed in
     /// [`EffectModel::notes`] with the error-model type that represents it.
-    pub fn from_scenario(robot: &Robot, sc: &Scenario) -> Result<Self, EffectsError> {
+    pub fn from_scenario(robot: &Robot, sc: &Scenario) -> Result<Self, Error> {
         let p = sc.perturbations(robot)?;
         let (params, fixed) = EffectParams::from_perturbations(&p);
         let file = sc
             .locations
             .first()
-            .and_then(|l| l.split(':').next())
+            .and_then(|l| l.file())
             .unwrap_or(&sc.name)
             .to_string();
         let homing = HomingReference::resolve(robot, &sc.homing, &file)?;
@@ -251,7 +251,7 @@ impl EffectModel {
     }
 
     /// Loads an effects file for `robot`.
-    pub fn load(robot: &Robot, path: impl AsRef<std::path::Path>) -> Result<Self, EffectsError> {
+    pub fn load(robot: &Robot, path: impl AsRef<std::path::Path>) -> Result<Self, Error> {
         EffectModel::from_scenario(robot, &Scenario::load(path)?)
     }
 
@@ -263,9 +263,9 @@ impl EffectModel {
         params: EffectParams,
         fixed: FixedSettings,
         homing: HomingReference,
-    ) -> Result<Self, EffectsError> {
+    ) -> Result<Self, Error> {
         let n = robot.cable_count();
-        let bad = |what: String, fix: &str| EffectsError::new("effect model", what, fix);
+        let bad = |what: String, fix: &str| Error::other("effect model", what, fix);
         if params.cables() != n || homing.tensions.len() != n || homing.encoder_lengths.len() != n {
             return Err(bad(
                 format!(
@@ -291,7 +291,7 @@ impl EffectModel {
                 },
                 "the effect parameters",
             )
-            .map_err(|e| bad(e.message, &e.hint))?;
+            .map_err(|e| e.at(Location::other("effect model")))?;
         for (k, c) in perturbed.cables().iter().enumerate() {
             if params.creep_time[k] <= 0.0 {
                 return Err(bad(
@@ -363,7 +363,7 @@ impl EffectModel {
     }
 
     /// The nominal model (every parameter zero) with the nominal homing reference.
-    pub fn nominal(robot: &Robot) -> Result<Self, EffectsError> {
+    pub fn nominal(robot: &Robot) -> Result<Self, Error> {
         let homing = HomingReference::resolve(robot, &Homing::default(), "nominal")?;
         EffectModel::new(
             robot,
@@ -374,7 +374,7 @@ impl EffectModel {
     }
 
     /// The same model with other parameters (fit coordinates, [`Layout`] order).
-    pub fn with_theta(&self, theta: &[f64]) -> Result<Self, EffectsError> {
+    pub fn with_theta(&self, theta: &[f64]) -> Result<Self, Error> {
         let mut p = self.params.clone();
         p.set_vec(theta);
         let mut m = EffectModel::new(&self.nominal, p, self.fixed.clone(), self.homing.clone())?;

@@ -3,17 +3,17 @@
 
 use super::{Simulator, check_memory};
 use crate::dataset::Dataset;
-use crate::error::{SimError, StaticsError};
+use crate::error::{StaticsError, statics_error};
 use crate::statics::{IgsmSolution, Machine, forward_statics, inverse_geometrico_static};
 use crate::trajectory::Step;
-use sheave_model::{Pose, PoseVector, Robot, RobotClass};
+use sheave_model::{Error, Location, Pose, PoseVector, Robot, RobotClass};
 
 impl Simulator {
     /// Plain inverse-kinematics control: commands the nominal model's cable lengths
     /// of `target` (for an under-actuated robot, of the pose its nominal
     /// inverse geometrico-static model gives for the actuated coordinates of
     /// `target`), then lets the machine settle. Returns the full commanded pose.
-    pub fn command_pose(&mut self, target: &PoseVector) -> Result<PoseVector, SimError> {
+    pub fn command_pose(&mut self, target: &PoseVector) -> Result<PoseVector, Error> {
         let where_ = format!(
             "commanded pose {:?} at t = {} s",
             target.as_slice(),
@@ -21,7 +21,7 @@ impl Simulator {
         );
         let (pose, lengths) =
             controller_pose(&self.nominal, &self.robot, target, self.cmd_pose.as_ref())
-                .map_err(|e| SimError::statics(&where_, &e))?;
+                .map_err(|e| statics_error(Location::other(&where_), &e))?;
         self.l_cmd = lengths;
         self.cmd_pose = Some(pose);
         self.solve(&where_)?;
@@ -35,17 +35,17 @@ impl Simulator {
         &mut self,
         lengths: &[f64],
         pose: Option<PoseVector>,
-    ) -> Result<(), SimError> {
+    ) -> Result<(), Error> {
         let n = self.robot.cable_count();
         if lengths.len() != n {
-            return Err(SimError::new(
+            return Err(Error::other(
                 format!("commanded lengths at t = {} s", self.time),
                 format!("{} lengths given for {n} cables", lengths.len()),
                 "give one length per cable, in index order",
             ));
         }
         if let Some(k) = lengths.iter().position(|l| !(l.is_finite() && *l > 0.0)) {
-            return Err(SimError::new(
+            return Err(Error::other(
                 format!("commanded length of cable {} at t = {} s", k + 1, self.time),
                 format!("{} is not a positive finite length", lengths[k]),
                 "give lengths in m",
@@ -59,9 +59,9 @@ impl Simulator {
     /// Advances time by `dt` seconds under the current command: creep integrates over
     /// the interval with the tensions held (exact exponential update of the
     /// Kelvin-Voigt element), then the machine settles again.
-    pub fn advance(&mut self, dt: f64) -> Result<(), SimError> {
+    pub fn advance(&mut self, dt: f64) -> Result<(), Error> {
         if !(dt.is_finite() && dt >= 0.0) {
-            return Err(SimError::new(
+            return Err(Error::other(
                 format!("advance at t = {} s", self.time),
                 format!("time step {dt} s"),
                 "give a finite, non-negative step",
@@ -84,7 +84,7 @@ impl Simulator {
         Ok(())
     }
 
-    pub(super) fn solve(&mut self, where_: &str) -> Result<(), SimError> {
+    pub(super) fn solve(&mut self, where_: &str) -> Result<(), Error> {
         let n = self.robot.cable_count();
         let p = &self.pert;
         let l0: Vec<f64> = (0..n)
@@ -96,7 +96,7 @@ impl Simulator {
             .collect();
         let guess = self.eq.pose;
         let eq = forward_statics(&self.machine, &l0, &guess, Some(&self.eq), &self.opts)
-            .map_err(|e| SimError::statics(where_, &e))?;
+            .map_err(|e| statics_error(Location::other(where_), &e))?;
         self.eq = eq;
         self.l0_eff = l0;
         Ok(())
@@ -112,11 +112,11 @@ impl Simulator {
         steps: &[Step],
         label: &str,
         progress: &mut dyn FnMut(usize, usize),
-    ) -> Result<Dataset, SimError> {
+    ) -> Result<Dataset, Error> {
         let mut ds = Dataset::new(&self.robot);
         let recorded = steps.iter().filter(|s| s.record).count();
         check_memory(&self.robot, steps.len(), recorded).map_err(|m| {
-            SimError::new(
+            Error::other(
                 label,
                 m,
                 "simulate fewer samples (--samples, or the trajectory's `samples`), or split the run",
@@ -125,15 +125,9 @@ impl Simulator {
         ds.rows.reserve(recorded);
         let total = steps.len();
         for (k, s) in steps.iter().enumerate() {
-            let at = |e: SimError| {
-                SimError::new(
-                    format!("{label}: step {} (t = {} s): {}", k + 1, s.t, e.location),
-                    e.message,
-                    e.hint,
-                )
-            };
+            let at = |e: Error| e.inside(format_args!("{label}: step {} (t = {} s)", k + 1, s.t));
             if s.t < self.time {
-                return Err(SimError::new(
+                return Err(Error::other(
                     format!("{label}: step {}", k + 1),
                     format!(
                         "time {} s is before the simulator's time {} s",

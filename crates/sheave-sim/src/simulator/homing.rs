@@ -4,7 +4,7 @@
 use super::{Simulator, arr6, control::controller_pose};
 use crate::dataset::HomingTruth;
 use crate::effects::Perturbations;
-use crate::error::{SimError, StaticsError};
+use crate::error::{StaticsError, homing_error};
 use crate::sanity::{SanityLimits, SanityReport};
 use crate::scenario::Scenario;
 use crate::statics::{
@@ -14,7 +14,7 @@ use crate::statics::{
 use nalgebra::Vector3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use sheave_model::{GeometryOffsets, Pose, Robot, RobotClass};
+use sheave_model::{Error, GeometryOffsets, Location, Pose, Robot, RobotClass};
 use std::collections::VecDeque;
 
 fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
@@ -31,7 +31,7 @@ fn true_machine(
     p: &Perturbations,
     tension_target: Option<f64>,
     origin: &str,
-) -> Result<Machine, SimError> {
+) -> Result<Machine, Error> {
     let r = robot
         .with_geometry_offsets(
             &GeometryOffsets {
@@ -41,7 +41,7 @@ fn true_machine(
             },
             "the geometry effects",
         )
-        .map_err(|e| SimError::new(origin, e.message, e.hint))?;
+        .map_err(|e| e.at(Location::other(origin)))?;
     let n = r.cable_count();
     let laws = match &p.stiffness {
         None => vec![CableLaw::RIGID; n],
@@ -80,10 +80,10 @@ fn with_payload(m: &Machine, p: &Perturbations) -> Machine {
 impl Simulator {
     /// Builds the simulator for `robot` under `scenario` with random seed `seed`, and
     /// performs the homing procedure.
-    pub fn new(robot: &Robot, scenario: &Scenario, seed: u64) -> Result<Simulator, SimError> {
+    pub fn new(robot: &Robot, scenario: &Scenario, seed: u64) -> Result<Simulator, Error> {
         let pert = scenario.perturbations(robot)?;
         if pert.sag.is_some() && pert.stiffness.is_none() {
-            return Err(SimError::new(
+            return Err(Error::other(
                 scenario.origin(),
                 "the `sag` effect needs elastic cables: an inextensible heavy cable cannot span its own length",
                 "add an `elasticity` effect to the scenario",
@@ -102,14 +102,14 @@ impl Simulator {
                 .any(|&v| v != 0.0)
             || pert.creep.is_some();
         if mismatch && pert.stiffness.is_none() {
-            return Err(SimError::new(
+            return Err(Error::other(
                 scenario.origin(),
                 "the machine differs from the model (geometry, drive or creep effects) but its cables are inextensible: the statics would be ill-posed (IRMA4U's stiff yaw mode turns a 2 mm mismatch into ~10 deg of yaw and two slack cables)",
                 "add an `elasticity` effect (the robot file's EA values are plausible)",
             ));
         }
         if let Some((g, d)) = pert.latency.iter().find(|l| l.1 < 0.0) {
-            return Err(SimError::new(
+            return Err(Error::other(
                 scenario.origin(),
                 format!(
                     "latency of the {g:?} group is negative ({d} s): a simulated sensor cannot report the future"
@@ -133,7 +133,7 @@ impl Simulator {
         let n = robot.cable_count();
         // The controller's home and its nominal lengths.
         let (ctrl_home, l_home) = controller_pose(&nominal, robot, &home, None)
-            .map_err(|e| SimError::homing(&where_, &e))?;
+            .map_err(|e| homing_error(Location::other(&where_), &e))?;
         // True pose and tensions at homing.
         let (true_home, tau_home) = match robot.class() {
             RobotClass::UnderActuated => {
@@ -142,19 +142,19 @@ impl Simulator {
                     tensions: tau,
                     ..
                 } = inverse_geometrico_static(&homing_machine, &home, robot.actuated())
-                    .map_err(|e| SimError::homing(&where_, &e))?;
+                    .map_err(|e| homing_error(Location::other(&where_), &e))?;
                 (pose, tau)
             }
             _ => {
                 let tau = tension_distribution(&homing_machine, &home, target)
-                    .map_err(|e| SimError::homing(&where_, &e))?;
+                    .map_err(|e| homing_error(Location::other(&where_), &e))?;
                 (home, tau)
             }
         };
         let l_true = homing_machine
             .robot
             .cable_lengths(&Pose::from_vector(&true_home))
-            .map_err(|e| SimError::homing(&where_, &StaticsError::Geometry(e)))?;
+            .map_err(|e| homing_error(Location::other(&where_), &StaticsError::Geometry(e)))?;
         let l0_home: Vec<f64> = (0..n)
             .map(|k| l_true[k] / (1.0 + homing_machine.laws[k].strain(tau_home[k])))
             .collect();

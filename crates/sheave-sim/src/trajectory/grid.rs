@@ -1,8 +1,8 @@
 //! The `grid` trajectory: static poses on a grid, each settled and then recorded.
 
 use super::{MAX_STEPS, Step, Trajectory, TrajectorySource};
-use crate::error::SimError;
 use crate::simulator::check_memory;
+use sheave_model::{Error, Location};
 use sheave_model::{PoseVector, Robot};
 
 impl TrajectorySource {
@@ -11,9 +11,9 @@ impl TrajectorySource {
     /// `settle` and `record`, positive `sample_period` and `settle_step`, and an
     /// expansion of at most [`MAX_STEPS`] steps. The one place grid files are checked,
     /// for the simulator's own expansion and for controllers that walk the grid.
-    pub fn grid_poses(&self) -> Result<Vec<PoseVector>, SimError> {
+    pub fn grid_poses(&self) -> Result<Vec<PoseVector>, Error> {
         let file = self.path.display().to_string();
-        let bad = |what: String, fix: &str| SimError::new(&file, what, fix);
+        let bad = |what: String, fix: &str| Error::new(Location::text(&file, 0, 0, ""), what, fix);
         let Trajectory::Grid {
             x,
             y,
@@ -88,9 +88,9 @@ impl TrajectorySource {
         &self,
         robot: &Robot,
         limit: Option<usize>,
-    ) -> Result<Vec<Step>, SimError> {
+    ) -> Result<Vec<Step>, Error> {
         let file = self.path.display().to_string();
-        let bad = |what: String, fix: &str| SimError::new(&file, what, fix);
+        let bad = |what: String, fix: &str| Error::new(Location::text(&file, 0, 0, ""), what, fix);
         let Trajectory::Grid {
             settle,
             record,

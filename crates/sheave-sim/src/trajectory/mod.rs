@@ -20,9 +20,9 @@
 //! | `grid.rs` | the `grid` poses and their settle and record steps |
 //! | `pose_csv.rs` | the `csv` pose file |
 
-use crate::error::SimError;
 use serde::{Deserialize, Serialize};
 use sheave_effects::scenario::toml_location;
+use sheave_model::Error;
 use sheave_model::{PoseVector, Robot};
 use std::path::{Path, PathBuf};
 
@@ -127,20 +127,13 @@ pub struct TrajectorySource {
 
 impl TrajectorySource {
     /// Reads a trajectory file.
-    pub fn load(path: impl AsRef<Path>) -> Result<TrajectorySource, SimError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<TrajectorySource, Error> {
         let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = sheave_model::description::read_text(path).map_err(|e| {
-            let at = match e.location() {
-                (0, _) => file.clone(),
-                (l, c) => format!("{file}:{l}:{c}"),
-            };
-            SimError::new(
-                at,
-                e.message("trajectory file"),
-                e.hint("check the path; shipped trajectories are in models/trajectories/"),
-            )
-        })?;
+        let (text, file) = sheave_model::description::read_file(
+            path,
+            "trajectory file",
+            "shipped trajectories are in models/trajectories/",
+        )?;
         let trajectory: Trajectory = toml::from_str(&text).map_err(|e| {
             let msg = e.message().trim().replace('\n', " ");
             let hint = if msg.contains("missing field") {
@@ -148,7 +141,7 @@ impl TrajectorySource {
             } else {
                 "correct the trajectory at that place (types: scan, grid, csv; docs/simulator.md)"
             };
-            SimError::new(toml_location(&file, &text, &e), msg, hint)
+            Error::new(toml_location(&file, &text, &e), msg, hint)
         })?;
         Ok(TrajectorySource {
             trajectory,
@@ -157,7 +150,7 @@ impl TrajectorySource {
     }
 
     /// Expands the trajectory into steps for `robot`, at most `limit` recorded ones.
-    pub fn steps(&self, robot: &Robot, limit: Option<usize>) -> Result<Vec<Step>, SimError> {
+    pub fn steps(&self, robot: &Robot, limit: Option<usize>) -> Result<Vec<Step>, Error> {
         match &self.trajectory {
             Trajectory::Scan { .. } => self.expand_scan(robot, limit),
             Trajectory::Grid { .. } => self.expand_grid(robot, limit),

@@ -1,9 +1,9 @@
 //! The `csv` trajectory: commanded poses read from a CSV file.
 
 use super::{MAX_CSV_BYTES, Step};
-use crate::error::SimError;
 use crate::simulator::{MEMORY_LIMIT, bytes_per_sample, check_memory};
 use sheave_model::description::echo_cell;
+use sheave_model::{Error, Location};
 use sheave_model::{PoseVector, Robot};
 use std::path::Path;
 
@@ -12,27 +12,27 @@ pub(super) fn read_csv_poses(
     period: Option<f64>,
     limit: Option<usize>,
     robot: &Robot,
-) -> Result<Vec<Step>, SimError> {
+) -> Result<Vec<Step>, Error> {
     let file = path.display().to_string();
     // Only a regular file of bounded size: a device (/dev/zero) or a FIFO would feed the
     // reader without end.
     let meta = std::fs::metadata(path).map_err(|e| {
-        SimError::new(
-            &file,
+        Error::new(
+            Location::text(&file, 0, 0, ""),
             format!("cannot read the pose CSV: {e}"),
             "check the `file` key of the trajectory (relative to the trajectory file)",
         )
     })?;
     if !meta.is_file() {
-        return Err(SimError::new(
-            &file,
+        return Err(Error::new(
+            Location::text(&file, 0, 0, ""),
             "the pose CSV is not a regular file (a device, FIFO or directory)",
             "point the `file` key at a CSV file",
         ));
     }
     if meta.len() > MAX_CSV_BYTES {
-        return Err(SimError::new(
-            &file,
+        return Err(Error::new(
+            Location::text(&file, 0, 0, ""),
             format!(
                 "the pose CSV has {} bytes, more than the limit of {MAX_CSV_BYTES}",
                 meta.len()
@@ -45,8 +45,8 @@ pub(super) fn read_csv_poses(
         .trim(csv::Trim::All)
         .from_path(path)
         .map_err(|e| {
-            SimError::new(
-                &file,
+            Error::new(
+                Location::text(&file, 0, 0, ""),
                 format!("cannot read the pose CSV: {e}"),
                 "check the `file` key of the trajectory",
             )
@@ -54,8 +54,8 @@ pub(super) fn read_csv_poses(
     let headers = rd
         .headers()
         .map_err(|e| {
-            SimError::new(
-                &file,
+            Error::new(
+                Location::text(&file, 0, 0, ""),
                 format!("cannot read the header row: {e}"),
                 "give a header row",
             )
@@ -66,8 +66,8 @@ pub(super) fn read_csv_poses(
     let mut idx = [0usize; 6];
     for (k, n) in names.iter().enumerate() {
         idx[k] = col(n).ok_or_else(|| {
-            SimError::new(
-                format!("{file}:1"),
+            Error::new(
+                Location::table(&file, 1, None, None),
                 format!("the pose CSV has no `{n}` column"),
                 "give columns x, y, z, roll, pitch, yaw (m, rad); for an under-actuated robot roll and pitch may be 0",
             )
@@ -76,8 +76,8 @@ pub(super) fn read_csv_poses(
     let tcol = col("t");
     let scol = col("segment");
     if tcol.is_none() && period.is_none_or(|p| !(p > 0.0 && p.is_finite())) {
-        return Err(SimError::new(
-            &file,
+        return Err(Error::new(
+            Location::text(&file, 0, 0, ""),
             "the pose CSV has no `t` column and the trajectory no positive `sample_period`",
             "add one of them",
         ));
@@ -90,8 +90,8 @@ pub(super) fn read_csv_poses(
             break;
         }
         if steps.len() >= max_rows {
-            return Err(SimError::new(
-                format!("{file}: row {row}"),
+            return Err(Error::new(
+                Location::table(&file, row, Some(r + 1), None),
                 check_memory(robot, row, row).err().unwrap_or_else(|| {
                     format!(
                         "more than {max_rows} rows would not fit in the memory limit of {:.1} GB",
@@ -102,20 +102,22 @@ pub(super) fn read_csv_poses(
             ));
         }
         let rec = rec.map_err(|e| {
-            SimError::new(
-                format!("{file}:{row}"),
+            Error::new(
+                Location::table(&file, row, None, None),
                 format!("unreadable row: {e}"),
                 "fix the CSV row",
             )
         })?;
-        let num = |c: usize, name: &str| -> Result<f64, SimError> {
+        // The record's own line: differs from `row` after a quoted cell with a newline.
+        let line = rec.position().map_or(row, |p| p.line() as usize);
+        let num = |c: usize, name: &str| -> Result<f64, Error> {
             let s = rec.get(c).unwrap_or("");
             s.parse::<f64>()
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    SimError::new(
-                        format!("{file}: row {row}, column `{name}`"),
+                    Error::new(
+                        Location::table(&file, line, Some(r + 1), Some(name.to_string())),
                         format!("`{}` is not a finite number", echo_cell(s)),
                         "give a finite number in SI units",
                     )
@@ -130,8 +132,8 @@ pub(super) fn read_csv_poses(
             None => steps.len() as f64 * period.unwrap_or(1.0),
         };
         if t <= last_t {
-            return Err(SimError::new(
-                format!("{file}: row {row}, column `t`"),
+            return Err(Error::new(
+                Location::table(&file, line, Some(r + 1), Some("t".to_string())),
                 format!("time {t} s does not increase"),
                 "sort the rows by time",
             ));
@@ -141,8 +143,8 @@ pub(super) fn read_csv_poses(
             Some(c) => {
                 let s = rec.get(c).unwrap_or("");
                 s.parse::<i64>().map_err(|_| {
-                    SimError::new(
-                        format!("{file}: row {row}, column `segment`"),
+                    Error::new(
+                        Location::table(&file, line, Some(r + 1), Some("segment".to_string())),
                         format!("`{}` is not an integer", echo_cell(s)),
                         "give an integer segment id",
                     )
@@ -158,8 +160,8 @@ pub(super) fn read_csv_poses(
         });
     }
     if steps.is_empty() {
-        return Err(SimError::new(
-            &file,
+        return Err(Error::new(
+            Location::text(&file, 0, 0, ""),
             "the pose CSV has a header but no pose row: the run would write an empty dataset",
             "add rows of x, y, z, roll, pitch, yaw (m, rad) below the header",
         ));

@@ -2,8 +2,8 @@
 //! constant speed, back and forth until the number of samples exists.
 
 use super::{MAX_STEPS, Step, Trajectory, TrajectorySource, raster::raster_points};
-use crate::error::SimError;
 use crate::simulator::check_memory;
+use sheave_model::{Error, Location};
 use sheave_model::{PoseVector, Robot};
 
 impl TrajectorySource {
@@ -12,9 +12,9 @@ impl TrajectorySource {
         &self,
         robot: &Robot,
         limit: Option<usize>,
-    ) -> Result<Vec<Step>, SimError> {
+    ) -> Result<Vec<Step>, Error> {
         let file = self.path.display().to_string();
-        let bad = |what: String, fix: &str| SimError::new(&file, what, fix);
+        let bad = |what: String, fix: &str| Error::new(Location::text(&file, 0, 0, ""), what, fix);
         let Trajectory::Scan {
             speed,
             sample_period,
