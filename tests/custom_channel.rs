@@ -26,7 +26,7 @@ impl Channel for Altimeter {
     fn measurement_column(&self) -> String {
         "altimeter".into()
     }
-    fn check(&self, _robot: &Robot) -> Result<(), String> {
+    fn check(&self, _robot: &Robot) -> Result<(), Error> {
         Ok(())
     }
     fn predict(&self, ctx: &mut EvalContext<'_>) -> Result<(f64, [f64; 6]), EvalError> {

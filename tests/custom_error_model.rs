@@ -25,11 +25,15 @@ impl ErrorModel for Exponential {
         })?;
         Ok(self.floor + self.amplitude * (-tau.max(0.0) / self.tau0).exp())
     }
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Error> {
         if self.floor > 0.0 && self.tau0 > 0.0 && self.amplitude >= 0.0 {
             Ok(())
         } else {
-            Err("exponential: need floor > 0, tau0 > 0, amplitude >= 0".into())
+            // Unplaced: the loader places it at the channel's `error` entry.
+            Err(Error::unplaced(
+                "exponential: need floor > 0, tau0 > 0, amplitude >= 0",
+                "give a positive `floor` and `tau0` and a non-negative `amplitude`",
+            ))
         }
     }
 }
@@ -77,4 +81,10 @@ fn invalid_user_parameters_are_reported() {
     let e = ChannelSet::from_toml_str(&bad, "exp.toml", &robot).unwrap_err();
     assert_eq!(e.location.key(), Some("channel[1]"));
     assert!(e.message.contains("tau0 > 0"), "{e}");
+    // The model's check is placed at the entry's `error` (line 4 of the file, after
+    // `measure` on line 3), whatever its message says, and keeps the model's hint.
+    assert_eq!(e.location.line(), Some(4), "{e}");
+    assert_eq!(e.location.column(), Some(9), "{e}");
+    assert!(e.hint.contains("positive `floor` and `tau0`"), "{e}");
+    assert_eq!(e.to_string().lines().count(), 1, "{e}");
 }

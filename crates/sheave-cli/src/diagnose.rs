@@ -105,7 +105,8 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
         outputs.stage(path, format!("{header}{text}"))?;
     }
     if let Some(path) = &a.errors_out {
-        let set = sheave_diagnose::diagnose::floor_models(&robot, &d.floor)?;
+        let set =
+            sheave_diagnose::diagnose::floor_models(&robot, &d.floor).map_err(|e| e.to_string())?;
         let text = set
             .to_toml(
                 robot.name(),
@@ -114,7 +115,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
                     a.data
                 ),
             )
-            .map_err(|e| format!("{path}: {e}; fix: report this as a bug"))?;
+            .map_err(|e| e.inside(path).with_hint("report this as a bug").to_string())?;
         outputs.stage(path, text)?;
     }
     if let Some(dir) = &a.report {

@@ -78,16 +78,8 @@ impl Channel for StraightLineLength {
     fn measurement_column(&self) -> String {
         format!("l_{}", self.cable)
     }
-    fn check(&self, robot: &Robot) -> Result<(), String> {
-        if robot.cable(self.cable).is_none() {
-            return Err(format!(
-                "straight_line_length names cable {}, but robot `{}` has cables 1 to {}",
-                self.cable,
-                robot.name(),
-                robot.cable_count()
-            ));
-        }
-        Ok(())
+    fn check(&self, robot: &Robot) -> Result<(), Error> {
+        sheave_estimate::channel::check_cable(robot, self.cable, "straight_line_length")
     }
     fn predict(&self, ctx: &mut EvalContext<'_>) -> Result<(f64, [f64; 6]), EvalError> {
         // The standard model: the straight line from D, i.e. the point-anchor model.
@@ -245,11 +237,10 @@ impl ForwardKinematics {
         };
         let set = |s| {
             ChannelSet::new(s, robot).map_err(|e| {
-                Error::other(
-                    format!("FK channels of robot `{}`", robot.name()),
-                    e,
-                    "give every cable a winch encoder ([cable.encoder]) in the robot file",
-                )
+                e.inside(format_args!("FK channels of robot `{}`", robot.name()))
+                    .with_hint(
+                        "give every cable a winch encoder ([cable.encoder]) in the robot file",
+                    )
             })
         };
         let t = fk_termination();

@@ -9,7 +9,7 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use sheave_model::{CableState, GeometryError, PoseFrame, PoseVector, Robot};
+use sheave_model::{CableState, Error, GeometryError, PoseFrame, PoseVector, Robot};
 use std::fmt::Debug;
 
 /// How a residual is formed from prediction and measurement.
@@ -194,8 +194,11 @@ pub trait Channel: Send + Sync + Debug {
         None
     }
 
-    /// Checks that the robot has what this channel needs (cable, sensor, pulley).
-    fn check(&self, robot: &Robot) -> Result<(), String>;
+    /// Checks that the robot has what this channel needs (cable, sensor, pulley). The
+    /// error says what is missing and how to fix it, unplaced
+    /// ([`Error::unplaced`]): the loader of an error-model file places it at the
+    /// channel's `measure` entry.
+    fn check(&self, robot: &Robot) -> Result<(), Error>;
 
     /// Predicted measurement at the context's pose, and its pose-Jacobian row
     /// `d h / d [x, y, z, roll, pitch, yaw]`.
@@ -209,12 +212,17 @@ pub trait Channel: Send + Sync + Debug {
     }
 }
 
-fn check_cable(robot: &Robot, cable: usize, what: &str) -> Result<(), String> {
+/// Checks that `robot` has cable `cable` (1-based), for a channel's
+/// [`Channel::check`]; `what` names the channel type.
+pub fn check_cable(robot: &Robot, cable: usize, what: &str) -> Result<(), Error> {
     if robot.cable(cable).is_none() {
-        return Err(format!(
-            "{what} names cable {cable}, but robot `{}` has cables 1 to {}",
-            robot.name(),
-            robot.cable_count()
+        return Err(Error::unplaced(
+            format!(
+                "{what} names cable {cable}, but robot `{}` has cables 1 to {}",
+                robot.name(),
+                robot.cable_count()
+            ),
+            "name a cable of the robot file",
         ));
     }
     Ok(())
@@ -240,15 +248,18 @@ impl Channel for CableLength {
     fn aux_column(&self) -> Option<String> {
         Some(format!("tau_{}", self.cable))
     }
-    fn check(&self, robot: &Robot) -> Result<(), String> {
+    fn check(&self, robot: &Robot) -> Result<(), Error> {
         check_cable(robot, self.cable, "cable_length")?;
         if robot
             .cable(self.cable)
             .is_some_and(|c| c.sensors.encoder.is_none())
         {
-            return Err(format!(
-                "cable {} has no [cable.encoder] in the robot file",
-                self.cable
+            return Err(Error::unplaced(
+                format!(
+                    "cable {} has no [cable.encoder] in the robot file",
+                    self.cable
+                ),
+                "add the cable's [cable.encoder] to the robot file, or drop the channel",
             ));
         }
         Ok(())
@@ -283,13 +294,16 @@ impl Channel for SwivelAngle {
     fn aux_column(&self) -> Option<String> {
         Some(format!("tau_{}", self.cable))
     }
-    fn check(&self, robot: &Robot) -> Result<(), String> {
+    fn check(&self, robot: &Robot) -> Result<(), Error> {
         check_cable(robot, self.cable, "swivel_angle")?;
         let c = robot.cable(self.cable).expect("checked");
         if c.sensors.swivel_encoder.is_none() {
-            return Err(format!(
-                "cable {} has no [cable.swivel_encoder] in the robot file (a point anchor has none)",
-                self.cable
+            return Err(Error::unplaced(
+                format!(
+                    "cable {} has no [cable.swivel_encoder] in the robot file (a point anchor has none)",
+                    self.cable
+                ),
+                "add the cable's [cable.swivel_encoder] to the robot file, or drop the channel",
             ));
         }
         Ok(())
@@ -341,16 +355,19 @@ impl Channel for LaserLength {
     fn aux_column(&self) -> Option<String> {
         Some(format!("tau_{}", self.cable))
     }
-    fn check(&self, robot: &Robot) -> Result<(), String> {
+    fn check(&self, robot: &Robot) -> Result<(), Error> {
         check_cable(robot, self.cable, "laser_length")?;
         if self.offset.is_none()
             && robot
                 .cable(self.cable)
                 .is_some_and(|c| c.sensors.laser.is_none())
         {
-            return Err(format!(
-                "cable {} has no [cable.laser] in the robot file and the channel gives no offset",
-                self.cable
+            return Err(Error::unplaced(
+                format!(
+                    "cable {} has no [cable.laser] in the robot file and the channel gives no offset",
+                    self.cable
+                ),
+                "add the cable's [cable.laser] to the robot file, or give the channel an `offset` (m)",
             ));
         }
         Ok(())
@@ -382,9 +399,12 @@ macro_rules! ahrs_channel {
             fn measurement_column(&self) -> String {
                 $col.into()
             }
-            fn check(&self, robot: &Robot) -> Result<(), String> {
+            fn check(&self, robot: &Robot) -> Result<(), Error> {
                 if robot.ahrs().is_none() {
-                    return Err(format!("robot `{}` has no [ahrs] table", robot.name()));
+                    return Err(Error::unplaced(
+                        format!("robot `{}` has no [ahrs] table", robot.name()),
+                        "add an [ahrs] table to the robot file, or drop the channel",
+                    ));
                 }
                 Ok(())
             }

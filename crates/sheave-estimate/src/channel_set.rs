@@ -11,9 +11,8 @@
 use crate::channel::{Channel, EvalContext};
 use crate::error_model::ErrorModel;
 use serde::Deserialize;
-use sheave_model::Error;
-use sheave_model::Robot;
 use sheave_model::description::{line_column, read_file, toml_error};
+use sheave_model::{Error, Location, Robot};
 use std::path::Path;
 use toml::Spanned;
 
@@ -43,13 +42,16 @@ pub const PLAUSIBLE_ERROR: [f64; 2] = [1e-9, 1e3];
 
 impl ChannelSpec {
     /// A copy, made by a serialisation round trip of the channel and the error model
-    /// (they are `typetag` boxes); `Err` when a user type's `Serialize` and
-    /// `Deserialize` do not round-trip.
-    pub fn try_clone(&self) -> Result<ChannelSpec, String> {
+    /// (they are `typetag` boxes); `Err` (unplaced) when a user type's `Serialize`
+    /// and `Deserialize` do not round-trip.
+    pub fn try_clone(&self) -> Result<ChannelSpec, Error> {
         let fail = |what: &str, e: &dyn std::fmt::Display| {
-            format!(
-                "cannot copy the {what} of channel `{}`: {e}",
-                self.channel.label()
+            Error::unplaced(
+                format!(
+                    "cannot copy the {what} of channel `{}`: {e}",
+                    self.channel.label()
+                ),
+                "make the type's `Serialize` and `Deserialize` round-trip (serde with typetag)",
             )
         };
         let c = toml::Value::try_from(self.channel.as_ref()).map_err(|e| fail("channel", &e))?;
@@ -70,6 +72,17 @@ impl Clone for ChannelSpec {
     fn clone(&self) -> Self {
         self.try_clone().unwrap_or_else(|e| panic!("{e}"))
     }
+}
+
+/// Which part of a channel entry a check refused: what decides where a loader
+/// places the error (the entry's `measure` or its `error`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SpecPart {
+    /// The measured channel ([`Channel::check`], a channel listed twice).
+    Measure,
+    /// The error model ([`ErrorModel::validate`], its range over the cable's
+    /// tensions, a model that needs a tension the channel lacks).
+    ErrorModel,
 }
 
 /// The channels an estimator fuses, checked against a robot.
@@ -116,7 +129,7 @@ struct SpecOut<'a> {
 impl ChannelSet {
     /// The set as the text of an error-model file (the format of `models/*.toml`, README "A short tour") for
     /// robot `robot`, serialised (never formatted by hand).
-    pub fn to_toml(&self, robot: &str, description: &str) -> Result<String, String> {
+    pub fn to_toml(&self, robot: &str, description: &str) -> Result<String, Error> {
         let f = ModelFileOut {
             robot,
             description,
@@ -129,56 +142,71 @@ impl ChannelSet {
                 })
                 .collect(),
         };
-        toml::to_string(&f).map_err(|e| format!("cannot serialise the error models: {e}"))
+        toml::to_string(&f).map_err(|e| {
+            Error::unplaced(
+                format!("cannot serialise the error models: {e}"),
+                "give every channel and error model a serde `Serialize` that TOML can hold",
+            )
+        })
     }
 
     /// Checks `specs` against `robot`: each channel and error model, and the error
     /// model over the cable's tension range (docs/error-models.md, "Plausible
     /// errors"). It does not require the channels to determine the pose (a program may
     /// fuse a partial set on purpose): call [`ChannelSet::check_observable`] for that,
-    /// as [`ChannelSet::load`] does.
-    pub fn new(specs: Vec<ChannelSpec>, robot: &Robot) -> Result<ChannelSet, String> {
+    /// as [`ChannelSet::load`] does. An error is placed at the channel (`channel k`
+    /// of the list, 1-based).
+    pub fn new(specs: Vec<ChannelSpec>, robot: &Robot) -> Result<ChannelSet, Error> {
         let set = ChannelSet {
             specs,
             source: "code".into(),
         };
         for (k, s) in set.specs.iter().enumerate() {
-            set.check_one(k, s, robot, true)?;
+            set.check_one(k, s, robot, true)
+                .map_err(|(_, e)| e.at(Location::other(format!("channel {}", k + 1))))?;
         }
         if set.specs.is_empty() {
-            return Err("no channels: give at least one channel to fuse".into());
+            return Err(Error::unplaced(
+                "no channels",
+                "give at least one channel to fuse",
+            ));
         }
         Ok(set)
     }
 
+    /// Checks the `k`-th spec; the error (unplaced) says which part of it failed.
     fn check_one(
         &self,
         k: usize,
         s: &ChannelSpec,
         robot: &Robot,
         floor_given: bool,
-    ) -> Result<(), String> {
-        s.channel.check(robot)?;
-        s.error.validate()?;
+    ) -> Result<(), (SpecPart, Error)> {
+        let measure = |e| (SpecPart::Measure, e);
+        let model = |e| (SpecPart::ErrorModel, e);
+        s.channel.check(robot).map_err(measure)?;
+        s.error.validate().map_err(model)?;
         let label = s.channel.label();
         if self.specs[..k].iter().any(|o| o.channel.label() == label) {
-            return Err(format!(
-                "channel `{label}` is listed twice; list each channel once"
-            ));
+            return Err(measure(Error::unplaced(
+                format!("channel `{label}` is listed twice"),
+                "list each channel once",
+            )));
         }
         if s.error.needs_aux() && s.channel.aux_column().is_none() {
-            return Err(format!(
-                "channel `{label}` has no tension signal, but its error model needs one; use a `constant` model"
-            ));
+            return Err(model(Error::unplaced(
+                format!("channel `{label}` has no tension signal, but its error model needs one"),
+                "use a `constant` model",
+            )));
         }
-        check_range(s, robot, floor_given)
+        check_range(s, robot, floor_given).map_err(model)
     }
 
     /// Checks that the channels determine all six pose coordinates: the rank of their
     /// Jacobian at the robot's home pose (rows and columns scaled to unit length) must
     /// be 6. An error names the least determined coordinate. Skipped when a channel
     /// cannot be evaluated at home (the estimator reports that per sample).
-    pub fn check_observable(&self, robot: &Robot) -> Result<(), String> {
+    pub fn check_observable(&self, robot: &Robot) -> Result<(), Error> {
         let mut cache = vec![None; robot.cable_count()];
         let x = robot.home().to_vector();
         let mut ctx = EvalContext::new(robot, &x, &mut cache);
@@ -219,12 +247,15 @@ impl ChannelSet {
         let v = eig.eigenvectors.column(imin);
         let weakest = (0..6).fold(0, |m, k| if v[k].abs() > v[m].abs() { k } else { m });
         let names = ["x", "y", "z", "roll", "pitch", "yaw"];
-        Err(format!(
-            "the {} channel{} determine{} only {rank} of the pose's 6 coordinates at the home pose (least determined: {}), so every solve would be rank-deficient; add channels (cable lengths, swivel angles, AHRS angles) until the pose is determined (docs/error-models.md, \"Enough channels\")",
-            self.specs.len(),
-            if self.specs.len() == 1 { "" } else { "s" },
-            if self.specs.len() == 1 { "s" } else { "" },
-            names[weakest]
+        Err(Error::unplaced(
+            format!(
+                "the {} channel{} determine{} only {rank} of the pose's 6 coordinates at the home pose (least determined: {}), so every solve would be rank-deficient",
+                self.specs.len(),
+                if self.specs.len() == 1 { "" } else { "s" },
+                if self.specs.len() == 1 { "s" } else { "" },
+                names[weakest]
+            ),
+            "add channels (cable lengths, swivel angles, AHRS angles) until the pose is determined (docs/error-models.md, \"Enough channels\")",
         ))
     }
 
@@ -284,18 +315,17 @@ impl ChannelSet {
             let s = ChannelSpec { channel, error };
             set.specs.push(s);
             let last = set.specs.len() - 1;
-            if let Err(m) = set.check_one(last, &set.specs[last], robot, floor_given) {
-                let span = if m.contains("error model") || m.starts_with('`') {
-                    spec.error.span()
-                } else {
-                    spec.measure.span()
+            if let Err((part, e)) = set.check_one(last, &set.specs[last], robot, floor_given) {
+                let span = match part {
+                    SpecPart::Measure => spec.measure.span(),
+                    SpecPart::ErrorModel => spec.error.span(),
                 };
-                return Err(at(
-                    span,
-                    key,
-                    m,
-                    "correct this channel entry (docs/error-models.md)",
-                ));
+                let hint = if e.hint.is_empty() {
+                    "correct this channel entry (docs/error-models.md)"
+                } else {
+                    &e.hint
+                };
+                return Err(at(span, key, e.message.clone(), hint));
             }
         }
         if set.specs.is_empty() {
@@ -307,7 +337,7 @@ impl ChannelSet {
             ));
         }
         set.check_observable(robot)
-            .map_err(|m| at(0..0, "channel".into(), m, "list more [[channel]] entries"))?;
+            .map_err(|e| e.at(Location::text(file, 1, 1, "channel")))?;
         Ok(set)
     }
 }
@@ -318,16 +348,25 @@ impl ChannelSet {
 /// - a model whose own expression reaches zero inside the range must give its
 ///   `floor` explicitly (`floor_given`): otherwise the default floor of 1e-6 would
 ///   weigh those samples by 1e12.
-fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), String> {
+fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), Error> {
     let [min_e, max_e] = PLAUSIBLE_ERROR;
     let label = s.channel.label();
     let implausible = |e: f64, at: &str| {
-        format!(
-            "channel `{label}`: the error model gives e = {e:e}{at}, outside the plausible range {min_e:e} to {max_e:e} (m or rad); give the sensor's expected error in SI units"
+        Error::unplaced(
+            format!(
+                "channel `{label}`: the error model gives e = {e:e}{at}, outside the plausible range {min_e:e} to {max_e:e} (m or rad)"
+            ),
+            "give the sensor's expected error in SI units",
+        )
+    };
+    let eval = |e: crate::error_model::ErrorModelError| {
+        Error::unplaced(
+            e.to_string(),
+            "correct this channel entry (docs/error-models.md)",
         )
     };
     if !s.error.needs_aux() {
-        let e = s.error.expected_error(None).map_err(|e| e.to_string())?;
+        let e = s.error.expected_error(None).map_err(eval)?;
         if !(min_e..=max_e).contains(&e) {
             return Err(implausible(e, ""));
         }
@@ -348,10 +387,7 @@ fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), 
     // Where the tension is positive: the taut end, the middle, the slack end.
     let lo_pos = if lo > 0.0 { lo } else { 1e-3 * hi };
     for tau in [hi, 0.5 * (lo_pos + hi), lo_pos] {
-        let e = s
-            .error
-            .expected_error(Some(tau))
-            .map_err(|e| e.to_string())?;
+        let e = s.error.expected_error(Some(tau)).map_err(eval)?;
         // Towards a slack cable e may grow without bound (the weight vanishes): only
         // the taut end bounds it from above.
         if e < min_e || (tau == hi && e > max_e) || e.is_nan() {
@@ -359,9 +395,12 @@ fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), 
         }
     }
     if !floor_given && let Some(t0) = s.error.non_positive_in(lo, hi) {
-        return Err(format!(
-            "channel `{label}`: the error model reaches zero at tau = {t0:.4} N, inside cable {}'s tension range {lo} to {hi} N, where only the default floor of 1e-6 would be left (weights of 1e12); set `floor` to the smallest error the sensor has (e.g. its resolution), or fit a model that stays positive",
-            cable.index
+        return Err(Error::unplaced(
+            format!(
+                "channel `{label}`: the error model reaches zero at tau = {t0:.4} N, inside cable {}'s tension range {lo} to {hi} N, where only the default floor of 1e-6 would be left (weights of 1e12)",
+                cable.index
+            ),
+            "set `floor` to the smallest error the sensor has (e.g. its resolution), or fit a model that stays positive",
         ));
     }
     Ok(())

@@ -7,6 +7,7 @@
 //! `#[typetag::serde]` in their own crate (see `tests/custom_error_model.rs`).
 
 use serde::{Deserialize, Serialize};
+use sheave_model::Error;
 use std::fmt::Debug;
 
 /// Why an error model cannot give an expected error for a sample.
@@ -54,8 +55,10 @@ pub trait ErrorModel: Send + Sync + Debug {
         true
     }
 
-    /// Checks the parameters; the message says what is wrong and how to fix it.
-    fn validate(&self) -> Result<(), String> {
+    /// Checks the parameters. The error says what is wrong and how to fix it,
+    /// unplaced ([`Error::unplaced`]): the loader of an error-model file places it at
+    /// the channel's `error` entry.
+    fn validate(&self) -> Result<(), Error> {
         Ok(())
     }
 
@@ -87,26 +90,33 @@ fn tension(aux: Option<f64>, model: &'static str) -> Result<f64, ErrorModelError
     aux.ok_or(ErrorModelError::MissingAux { model })
 }
 
-fn finite_params(name: &str, params: &[(&str, f64)]) -> Result<(), String> {
+fn finite_params(name: &str, params: &[(&str, f64)]) -> Result<(), Error> {
     for (k, v) in params {
         if !v.is_finite() {
-            return Err(format!(
-                "`{name}` parameter `{k}` = {v} is not finite; give a finite number in SI units"
+            return Err(Error::unplaced(
+                format!("`{name}` parameter `{k}` = {v} is not finite"),
+                "give a finite number in SI units",
             ));
         }
     }
     Ok(())
 }
 
-fn positive_floor(name: &str, floor: f64) -> Result<(), String> {
+fn positive_floor(name: &str, floor: f64) -> Result<(), Error> {
     if floor.is_finite() && floor > 0.0 {
         Ok(())
     } else {
-        Err(format!(
-            "`{name}` parameter `floor` = {floor} must be positive (the smallest error the model may give, e.g. the sensor resolution)"
+        Err(Error::unplaced(
+            format!(
+                "`{name}` parameter `floor` = {floor} must be positive (the smallest error the model may give, e.g. the sensor resolution)"
+            ),
+            FIX,
         ))
     }
 }
+
+/// The hint of a parameter error that has no better one.
+const FIX: &str = "correct this channel entry (docs/error-models.md)";
 
 /// Default floor of the tension-dependent models: 1e-6 in the channel's unit. The
 /// shipped model files set it to the sensor resolution instead.
@@ -130,13 +140,16 @@ impl ErrorModel for Constant {
     fn needs_aux(&self) -> bool {
         false
     }
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Error> {
         if self.std.is_finite() && self.std > 0.0 {
             Ok(())
         } else {
-            Err(format!(
-                "`constant` parameter `std` = {} must be positive and finite",
-                self.std
+            Err(Error::unplaced(
+                format!(
+                    "`constant` parameter `std` = {} must be positive and finite",
+                    self.std
+                ),
+                "give the sensor's standard deviation in SI units (m or rad)",
             ))
         }
     }
@@ -174,7 +187,7 @@ impl ErrorModel for Linear {
             None
         }
     }
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Error> {
         finite_params("linear", &[("a", self.a), ("b", self.b)])?;
         positive_floor("linear", self.floor)
     }
@@ -221,12 +234,15 @@ impl ErrorModel for Inverse {
             None
         }
     }
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Error> {
         finite_params("inverse", &[("c", self.c), ("d", self.d)])?;
         if self.c < 0.0 {
-            return Err(format!(
-                "`inverse` parameter `c` = {} must not be negative (the error must grow as tension falls)",
-                self.c
+            return Err(Error::unplaced(
+                format!(
+                    "`inverse` parameter `c` = {} must not be negative (the error must grow as tension falls)",
+                    self.c
+                ),
+                FIX,
             ));
         }
         positive_floor("inverse", self.floor)
@@ -271,13 +287,19 @@ impl ErrorModel for Polynomial {
                     <= 0.0
             })
     }
-    fn validate(&self) -> Result<(), String> {
+    fn validate(&self) -> Result<(), Error> {
         if self.coefficients.is_empty() {
-            return Err("`polynomial` needs at least one coefficient".into());
+            return Err(Error::unplaced(
+                "`polynomial` needs at least one coefficient",
+                FIX,
+            ));
         }
         for (k, c) in self.coefficients.iter().enumerate() {
             if !c.is_finite() {
-                return Err(format!("`polynomial` coefficient {k} = {c} is not finite"));
+                return Err(Error::unplaced(
+                    format!("`polynomial` coefficient {k} = {c} is not finite"),
+                    "give a finite number in SI units",
+                ));
             }
         }
         positive_floor("polynomial", self.floor)

@@ -117,15 +117,17 @@ pub fn dataset_channels(
             .filter(|ch| data.column(&ch.measurement_column()).is_some()),
     );
     for ch in &out {
-        if let Err(message) = ch.check(robot) {
+        if let Err(e) = ch.check(robot) {
+            // The channel's check says what the robot lacks and how to fix it; the
+            // dataset's column is where the channel came from.
             let col = ch.measurement_column();
             return Err(DatasetError {
                 file: data.source().to_string(),
                 line: 1,
                 row: None,
                 column: Some(col),
-                message,
-                hint: "drop the column, or give the robot file what the channel needs (docs/robots.md)".into(),
+                message: e.message,
+                hint: e.hint,
             });
         }
     }

@@ -10,7 +10,7 @@ use sheave_estimate::{
     AnySolver, ChannelSet, ChannelSpec, Dataset, EffectModel, Estimator, GaussNewton,
     SampleEstimate, Summary, Termination,
 };
-use sheave_model::Robot;
+use sheave_model::{Error, Robot};
 use std::collections::BTreeMap;
 
 pub(super) fn specs(channels: &[LoggedChannel], floors: &[f64]) -> Vec<ChannelSpec> {
@@ -40,7 +40,7 @@ pub(super) fn specs(channels: &[LoggedChannel], floors: &[f64]) -> Vec<ChannelSp
 /// Constant error models at the diagnosis's floors, one per channel of `floors`
 /// (what the noise-like effects come out as; `sheave fit-errors` fits
 /// tension-dependent envelopes to the same log).
-pub fn floor_models(robot: &Robot, floors: &BTreeMap<String, f64>) -> Result<ChannelSet, String> {
+pub fn floor_models(robot: &Robot, floors: &BTreeMap<String, f64>) -> Result<ChannelSet, Error> {
     let (channels, _) = {
         let mut v = Vec::new();
         for c in robot.cables() {
