@@ -4,7 +4,7 @@ use sheave_estimate::Dataset;
 use sheave_identify::{
     ChannelModels, KINDS, Options, check_finite, error_samples, identify, model_files, table1,
 };
-use sheave_model::Robot;
+use sheave_model::{Location, Robot};
 use std::path::Path;
 
 /// Arguments of `sheave fit-errors`.
@@ -68,14 +68,16 @@ pub fn run(a: &FitErrorsArgs) -> Result<(), String> {
         error_samples(&robot, &data, &rows).map_err(|e| e.to_string())?,
         &opt,
     );
-    check_finite(&models).map_err(|e| format!("{}: {e}", a.data))?;
+    check_finite(&models).map_err(|e| e.at(Location::table(&a.data, 0, None, None)).to_string())?;
     if models.is_empty() {
         return Err(format!(
             "{}: no l_<i>, sigma_<i>, roll, pitch or yaw columns to identify",
             a.data
         ));
     }
-    for (name, text) in model_files(&robot, &models, &opt, &a.data, a.plots)? {
+    for (name, text) in
+        model_files(&robot, &models, &opt, &a.data, a.plots).map_err(|e| e.to_string())?
+    {
         outputs.stage(Path::new(&a.output).join(name), text)?;
     }
     outputs.commit()?;

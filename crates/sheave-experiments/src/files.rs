@@ -42,7 +42,7 @@ pub fn write_models(
     dir: &Path,
     plots: bool,
 ) -> Result<(), String> {
-    for (name, text) in model_files(robot, models, opt, source, plots)? {
+    for (name, text) in model_files(robot, models, opt, source, plots).map_err(|e| e.to_string())? {
         let p = dir.join(name);
         if let Some(parent) = p.parent() {
             std::fs::create_dir_all(parent).map_err(|e| io_error(parent, e))?;

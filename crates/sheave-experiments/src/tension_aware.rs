@@ -183,7 +183,7 @@ pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, 
     // Estimation of the test part with each model.
     let mut results = Vec::new();
     for kind in ["constant", "linear", "inverse"] {
-        let text = model_file(&robot, &models, kind, &opt, SOURCE)?;
+        let text = model_file(&robot, &models, kind, &opt, SOURCE).map_err(|e| e.to_string())?;
         let set = ChannelSet::from_toml_str(&text, &format!("{kind}.toml"), &robot)
             .map_err(|e| e.to_string())?;
         let est = Estimator::new(robot.clone(), set);

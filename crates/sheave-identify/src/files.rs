@@ -2,7 +2,7 @@
 
 use crate::identify::{ChannelModels, KINDS, Options, model_file};
 use crate::svg;
-use sheave_model::Robot;
+use sheave_model::{Error, Robot};
 use std::path::PathBuf;
 
 /// The files of one identification, as `(path relative to the output folder, text)`:
@@ -16,7 +16,7 @@ pub fn model_files(
     opt: &Options,
     source: &str,
     plots: bool,
-) -> Result<Vec<(PathBuf, String)>, String> {
+) -> Result<Vec<(PathBuf, String)>, Error> {
     let mut files = Vec::with_capacity(KINDS.len() + models.len());
     for kind in KINDS {
         files.push((

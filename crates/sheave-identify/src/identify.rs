@@ -10,7 +10,7 @@ use sheave_estimate::channel::{
 use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
 use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
 use sheave_estimate::{Dataset, DatasetError};
-use sheave_model::{PoseVector, Robot, wrap_angle};
+use sheave_model::{Error, PoseVector, Robot, wrap_angle};
 use std::sync::Arc;
 
 /// What a channel measures.
@@ -373,8 +373,9 @@ pub fn identify(samples: Vec<ErrorSamples>, opt: &Options) -> Vec<ChannelModels>
         .collect()
 }
 
-/// Checks that every identified figure is finite; the message names the channel.
-pub fn check_finite(models: &[ChannelModels]) -> Result<(), String> {
+/// Checks that every identified figure is finite; the error (unplaced: the caller
+/// adds the data file) names the channel.
+pub fn check_finite(models: &[ChannelModels]) -> Result<(), Error> {
     for m in models {
         let mut values = vec![("std", m.std), ("floor", m.floor)];
         for (name, f) in [
@@ -387,9 +388,12 @@ pub fn check_finite(models: &[ChannelModels]) -> Result<(), String> {
             }
         }
         if let Some((name, v)) = values.into_iter().find(|(_, v)| !v.is_finite()) {
-            return Err(format!(
-                "the identified `{name}` model of `{}` is not finite ({v}); check the measurements, tensions and gt_* columns for extreme values",
-                m.samples.label
+            return Err(Error::unplaced(
+                format!(
+                    "the identified `{name}` model of `{}` is not finite ({v})",
+                    m.samples.label
+                ),
+                "check the measurements, tensions and gt_* columns for extreme values",
             ));
         }
     }
@@ -437,8 +441,13 @@ pub fn model_file(
     kind: &str,
     opt: &Options,
     source: &str,
-) -> Result<String, String> {
-    let ser = |e: toml::ser::Error| format!("cannot serialise the {kind} error models: {e}");
+) -> Result<String, Error> {
+    let ser = |e: toml::ser::Error| {
+        Error::unplaced(
+            format!("cannot serialise the {kind} error models: {e}"),
+            "report this as a bug",
+        )
+    };
     let mut s = format!(
         "# Error models identified by `sheave fit-errors` from {}\n# kind: {kind}; bins of {} N, bin peaks fitted by KDE-weighted least squares.\n# SI units: m for cable lengths, rad for angles, N for tensions.\n",
         comment(source),
