@@ -95,7 +95,7 @@ pub fn run(a: &DiagnoseArgs) -> Result<(), String> {
             eprintln!("diagnose: {stage} ...");
         }
     };
-    let out = diagnose(&robot, data, holdout, &opts, &progress)?;
+    let out = diagnose(&robot, data, holdout, &opts, &progress).map_err(|e| e.to_string())?;
     let d = &out.diagnosis;
     if let Some(path) = &a.output {
         let text = toml::to_string(&out.scenario).map_err(|e| {

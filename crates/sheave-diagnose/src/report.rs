@@ -8,6 +8,7 @@ mod markdown;
 use crate::result::{Diagnosis, DriverMap};
 use figures::{gap_map_svg, residual_svg, shrink_svg};
 use markdown::markdown;
+use sheave_model::{Error, Location};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -16,7 +17,7 @@ use std::path::{Path, PathBuf};
 /// embeds them. Returns the paths written, in that order. Every file goes through a
 /// temporary file in `dir` renamed into place, so a failed write leaves no truncated
 /// file; the error is one line naming the path.
-pub fn write_report(d: &Diagnosis, dir: &Path, title: &str) -> Result<Vec<PathBuf>, String> {
+pub fn write_report(d: &Diagnosis, dir: &Path, title: &str) -> Result<Vec<PathBuf>, Error> {
     std::fs::create_dir_all(dir).map_err(|e| io_error(dir, &e))?;
     let mut written = Vec::new();
     for (name, text) in report_files(d, title) {
@@ -50,12 +51,15 @@ pub fn report_files(d: &Diagnosis, title: &str) -> Vec<(String, String)> {
     files
 }
 
-fn io_error(path: &Path, e: &std::io::Error) -> String {
-    let p = path.display();
-    format!("{p}: cannot write the report: {e}; fix: check the directory is writable")
+fn io_error(path: &Path, e: &std::io::Error) -> Error {
+    Error::new(
+        Location::other(path.display().to_string()),
+        format!("cannot write the report: {e}"),
+        "check the directory is writable",
+    )
 }
 
-fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
+fn write_atomic(path: &Path, text: &str) -> Result<(), Error> {
     let name = path.file_name().unwrap_or_default().to_string_lossy();
     let tmp = path.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
     let write = |mut f: std::fs::File| f.write_all(text.as_bytes()).and_then(|()| f.sync_all());
@@ -268,7 +272,9 @@ mod tests {
     fn report_error_is_one_line_naming_the_path() {
         let file = std::env::temp_dir().join(format!("sheave-report-file-{}", std::process::id()));
         std::fs::write(&file, "not a directory").unwrap();
-        let err = write_report(&diagnosis(), &file.join("sub"), "x").unwrap_err();
+        let err = write_report(&diagnosis(), &file.join("sub"), "x")
+            .unwrap_err()
+            .to_string();
         std::fs::remove_file(&file).unwrap();
         let fix = "; fix: check the directory is writable";
         let one_line = !err.contains('\n') && err.ends_with(fix);

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use sheave_estimate::channel::Builtin;
 use sheave_estimate::effect_model::{Block, DenseTheta, Prepared, RowEffects};
 use sheave_estimate::{Dataset, EffectModel, EvalContext};
-use sheave_model::{PoseVector, Robot, wrap_angle};
+use sheave_model::{Error, Location, PoseVector, Robot, wrap_angle};
 
 /// One logged channel the diagnosis checks.
 #[derive(Clone, Debug, PartialEq)]
@@ -105,31 +105,40 @@ fn column_slope(data: &Dataset, col: usize, angle: bool) -> Vec<f64> {
     sheave_estimate::effect_model::shift_column(data, col, 0.0, angle).1
 }
 
+/// A dataset's error as the one located error (its text, which holds the place).
+fn dataset_error(e: impl std::fmt::Display) -> Error {
+    Error::unplaced(e.to_string(), "")
+}
+
 impl Source {
     /// Wraps `data`; fails when it has no complete `gt_*` pose.
-    pub fn new(data: Dataset, channels: &[LoggedChannel]) -> Result<Source, String> {
+    pub fn new(data: Dataset, channels: &[LoggedChannel]) -> Result<Source, Error> {
         let Some(gt) = data.pose_columns("gt_") else {
             let have: Vec<&str> = ["gt_x", "gt_y", "gt_z", "gt_roll", "gt_pitch", "gt_yaw"]
                 .into_iter()
                 .filter(|c| data.column(c).is_some())
                 .collect();
-            return Err(format!(
-                "{}: the log has no complete ground-truth pose (columns gt_x, gt_y, gt_z, gt_roll, gt_pitch, gt_yaw; present: {}); fix: the diagnosis compares every sensor with its prediction at the tracker's pose, so it needs the tracker columns (docs/datasets.md)",
-                data.source(),
-                if have.is_empty() {
-                    "none".to_string()
-                } else {
-                    have.join(", ")
-                }
+            return Err(Error::new(
+                Location::table(data.source(), 0, None, None),
+                format!(
+                    "the log has no complete ground-truth pose (columns gt_x, gt_y, gt_z, gt_roll, gt_pitch, gt_yaw; present: {})",
+                    if have.is_empty() {
+                        "none".to_string()
+                    } else {
+                        have.join(", ")
+                    }
+                ),
+                "the diagnosis compares every sensor with its prediction at the tracker's pose, so it needs the tracker columns (docs/datasets.md)",
             ));
         };
         let rows: Vec<usize> = (0..data.len())
             .filter(|&r| gt.iter().all(|&c| data.value(r, c).is_finite()))
             .collect();
         if rows.is_empty() {
-            return Err(format!(
-                "{}: no row has a complete gt_* pose; fix: log the tracker's pose on at least some rows",
-                data.source()
+            return Err(Error::new(
+                Location::table(data.source(), 0, None, None),
+                "no row has a complete gt_* pose",
+                "log the tracker's pose on at least some rows",
             ));
         }
         let columns: Vec<usize> = channels
@@ -164,8 +173,8 @@ pub fn residuals(
     model: &EffectModel,
     src: &Source,
     channels: &[LoggedChannel],
-) -> Result<Vec<f64>, String> {
-    let prepared = model.prepare(&src.data).map_err(|e| e.to_string())?;
+) -> Result<Vec<f64>, Error> {
+    let prepared = model.prepare(&src.data).map_err(dataset_error)?;
     let m = channels.len();
     let out: Vec<Vec<f64>> = src
         .rows
@@ -315,8 +324,8 @@ pub fn normal(
     channels: &[LoggedChannel],
     floors: &[f64],
     cols: &[usize],
-) -> Result<Normal, String> {
-    let prepared = model.prepare(&src.data).map_err(|e| e.to_string())?;
+) -> Result<Normal, Error> {
+    let prepared = model.prepare(&src.data).map_err(dataset_error)?;
     let lay = *model.layout();
     let p = cols.len();
     let m = channels.len();

@@ -22,7 +22,7 @@ use selection::{Problem, screen};
 use sheave_effects::Scenario;
 use sheave_estimate::channel::Builtin;
 use sheave_estimate::{Dataset, EffectModel};
-use sheave_model::Robot;
+use sheave_model::{Error, Location, Robot};
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -86,15 +86,15 @@ pub fn diagnose(
     holdout: Option<Dataset>,
     opts: &Options,
     progress: &dyn Fn(&str),
-) -> Result<Outcome, String> {
+) -> Result<Outcome, Error> {
     let t_all = Instant::now();
     let mut timings = BTreeMap::new();
     let (channels, missing) = logged_channels(robot, &train);
     if channels.is_empty() {
-        return Err(format!(
-            "{}: the log has none of the robot's sensor columns (l_i, sigma_i, laser_i, roll, pitch, yaw); fix: check that the log belongs to robot `{}`",
-            train.source(),
-            robot.name()
+        return Err(Error::new(
+            Location::table(train.source(), 0, None, None),
+            "the log has none of the robot's sensor columns (l_i, sigma_i, laser_i, roll, pitch, yaw)",
+            format!("check that the log belongs to robot `{}`", robot.name()),
         ));
     }
     if let Some(h) = &holdout {
@@ -111,11 +111,14 @@ pub fn diagnose(
                 .filter(|c| !a.contains(c))
                 .map(|c| c.as_str())
                 .collect();
-            return Err(format!(
-                "{}: the held-out file's columns differ from the training file's (only in training: [{}]; only held out: [{}]; or another order); fix: give both files the same columns",
-                h.source(),
-                only_a.join(", "),
-                only_b.join(", ")
+            return Err(Error::new(
+                Location::table(h.source(), 0, None, None),
+                format!(
+                    "the held-out file's columns differ from the training file's (only in training: [{}]; only held out: [{}]; or another order)",
+                    only_a.join(", "),
+                    only_b.join(", ")
+                ),
+                "give both files the same columns",
             ));
         }
     }
@@ -133,10 +136,13 @@ pub fn diagnose(
             let all = Source::new(train, &channels)?;
             let (t, h, how) = split(&all.data, &all.rows);
             if t.is_empty() || h.is_empty() {
-                return Err(format!(
-                    "{}: too few rows with ground truth to hold some out ({}); fix: log more samples or give --holdout",
-                    all.data.source(),
-                    all.rows.len()
+                return Err(Error::new(
+                    Location::table(all.data.source(), 0, None, None),
+                    format!(
+                        "too few rows with ground truth to hold some out ({})",
+                        all.rows.len()
+                    ),
+                    "log more samples or give --holdout",
                 ));
             }
             let mut hs = all.clone();
@@ -147,7 +153,7 @@ pub fn diagnose(
         }
     };
     let n = robot.cable_count();
-    let nominal = EffectModel::nominal(robot).map_err(|e| e.to_string())?;
+    let nominal = EffectModel::nominal(robot)?;
     progress("residuals and floors");
     let t0 = Instant::now();
     let r_train = residuals(&nominal, &train_src, &channels)?;

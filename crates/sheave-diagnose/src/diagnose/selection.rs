@@ -106,7 +106,7 @@ pub(super) fn screen(
     tr: &mut Normal,
     ho: &mut Normal,
     progress: &dyn Fn(&str),
-) -> Result<Vec<Selected>, String> {
+) -> Result<Vec<Selected>, sheave_model::Error> {
     let mut selected: Vec<Selected> = Vec::new();
     while selected.len() < opts.max_effects {
         let sel: Vec<&Candidate> = selected.iter().map(|s| &p.cands[s.0]).collect();
