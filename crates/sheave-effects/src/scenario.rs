@@ -348,4 +348,23 @@ mod tests {
         assert!(e.starts_with("u.toml:"), "{e}");
         assert!(e.contains("elasticity") && e.contains("payload"), "{e}");
     }
+
+    #[test]
+    fn an_effects_error_is_placed_at_its_table_with_its_own_fix() {
+        // A message holding "; " inside parentheses stays whole: the effect returns
+        // what and fix apart, nothing splits a string.
+        let text = "name = \"t\"\n\n[[effect]]\ntype = \"load_cell_offset\"\noffsets = [1e9, 0.0, 0.0, 0.0]\n";
+        let e = Scenario::from_toml_str(text, "o.toml")
+            .unwrap()
+            .perturbations(&irma())
+            .unwrap_err();
+        assert_eq!(e.location, Location::text("o.toml", 3, 1, ""));
+        assert!(
+            e.message
+                .starts_with("effect `load_cell_offset`: `offsets[0]` = 1e9 N")
+                && e.message.ends_with("leaves no information on the tension)"),
+            "{e}"
+        );
+        assert_eq!(e.hint, "give a value within it");
+    }
 }

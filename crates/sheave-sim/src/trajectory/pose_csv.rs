@@ -168,3 +168,35 @@ pub(super) fn read_csv_poses(
     }
     Ok(steps)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bad_cell_is_placed_as_in_a_dataset() {
+        let robot = Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/irma4u.toml"
+        ))
+        .unwrap();
+        let path = std::env::temp_dir().join(format!("sheave-poses-{}.csv", std::process::id()));
+        std::fs::write(
+            &path,
+            "t,x,y,z,roll,pitch,yaw\n0,0,0,0.5,0,0,0\n0.1,0,oops,0.5,0,0,0\n",
+        )
+        .unwrap();
+        let e = read_csv_poses(&path, None, None, &robot).unwrap_err();
+        std::fs::remove_file(&path).unwrap();
+        // Line 3 of the file is its data row 2, as a dataset's errors say it.
+        assert_eq!(
+            e.location,
+            Location::table(path.display().to_string(), 3, Some(2), Some("y".into()))
+        );
+        let text = e.to_string();
+        assert!(
+            text.contains(":3 (row 2), column `y`: `oops` is not a finite number; fix: "),
+            "{text}"
+        );
+    }
+}
