@@ -163,7 +163,7 @@ impl ChannelSet {
         };
         for (k, s) in set.specs.iter().enumerate() {
             set.check_one(k, s, robot, true)
-                .map_err(|(_, e)| e.at(Location::other(format!("channel {}", k + 1))))?;
+                .map_err(|b| b.1.at(Location::other(format!("channel {}", k + 1))))?;
         }
         if set.specs.is_empty() {
             return Err(Error::unplaced(
@@ -181,9 +181,9 @@ impl ChannelSet {
         s: &ChannelSpec,
         robot: &Robot,
         floor_given: bool,
-    ) -> Result<(), (SpecPart, Error)> {
-        let measure = |e| (SpecPart::Measure, e);
-        let model = |e| (SpecPart::ErrorModel, e);
+    ) -> Result<(), Box<(SpecPart, Error)>> {
+        let measure = |e| Box::new((SpecPart::Measure, e));
+        let model = |e| Box::new((SpecPart::ErrorModel, e));
         s.channel.check(robot).map_err(measure)?;
         s.error.validate().map_err(model)?;
         let label = s.channel.label();
@@ -315,7 +315,8 @@ impl ChannelSet {
             let s = ChannelSpec { channel, error };
             set.specs.push(s);
             let last = set.specs.len() - 1;
-            if let Err((part, e)) = set.check_one(last, &set.specs[last], robot, floor_given) {
+            if let Err(b) = set.check_one(last, &set.specs[last], robot, floor_given) {
+                let (part, e) = *b;
                 let span = match part {
                     SpecPart::Measure => spec.measure.span(),
                     SpecPart::ErrorModel => spec.error.span(),

@@ -194,7 +194,7 @@ fn run_case(c: &Case, paths: &Paths, seed: u64, repo: &Repo) -> Result<Scored, S
         None => None,
     };
     let out = diagnose(&robot, train, holdout, &Options::default(), &|_| {})
-        .map_err(|e| e.inside(&c.name).to_string())?;
+        .map_err(|e| e.inside(c.name).to_string())?;
     let truth = c.effects.iter().map(|e| truth_of(e.as_ref(), n)).collect();
     Ok(score(
         c,
