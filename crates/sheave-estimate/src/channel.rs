@@ -222,7 +222,7 @@ pub fn check_cable(robot: &Robot, cable: usize, what: &str) -> Result<(), Error>
                 robot.name(),
                 robot.cable_count()
             ),
-            "name a cable of the robot file",
+            "name a cable by its `index` in the robot file (docs/error-models.md)",
         ));
     }
     Ok(())
