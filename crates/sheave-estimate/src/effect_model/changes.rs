@@ -15,7 +15,7 @@
 
 use super::{EffectModel, RowEffects, static_tensions};
 use crate::channel::{Builtin, EvalError};
-use sheave_effects::{EffectsError, Signal};
+use sheave_effects::Signal;
 use sheave_model::{GeometryError, Pose, Robot};
 
 /// One reading with and without the effects.
@@ -52,7 +52,7 @@ pub struct EffectChanges {
 pub enum ChangesError {
     /// The nominal model could not be built for the robot.
     #[error("{0}")]
-    Nominal(#[from] EffectsError),
+    Nominal(#[from] sheave_model::Error),
     /// The nominal static tensions fail at the pose.
     #[error("at the pose: {0}")]
     Tensions(GeometryError),
