@@ -74,7 +74,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 use sheave_estimate::{ChannelSet, EffectModel, Estimator, GaussNewton, Summary, Termination};
-use sheave_model::{Pose, PoseVector, Robot, rotation_angle};
+use sheave_model::{Pose, PoseVector, Robot, TensionLaw, rotation_angle};
 use sheave_sim::effects::*;
 use sheave_sim::envelope::Envelope;
 use sheave_sim::scenario::Homing;
@@ -134,12 +134,12 @@ fn irma4u_noise(n: usize) -> Effects {
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Length,
-            envelopes: vec![Envelope::Constant { value: 5e-4 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 5e-4 }); n],
         }),
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Swivel,
-            envelopes: vec![Envelope::Constant { value: 2e-3 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 2e-3 }); n],
         }),
         Box::new(AhrsNoise {
             correlation_time: None,
@@ -153,12 +153,12 @@ fn ipanema3_noise(n: usize) -> Effects {
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Length,
-            envelopes: vec![Envelope::Constant { value: 5e-4 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 5e-4 }); n],
         }),
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Laser,
-            envelopes: vec![Envelope::Constant { value: 2.5e-4 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 2.5e-4 }); n],
         }),
     ]
 }

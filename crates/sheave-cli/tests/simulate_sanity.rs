@@ -328,7 +328,7 @@ fn absurd_effect_magnitudes_are_refused_with_the_plausible_range() {
             "poly.toml",
             format!(
                 "type = \"tension_noise\"\nchannel = \"length\"\nenvelopes = {}\n",
-                four("{ model = \"polynomial\", coefficients = [0.0, 0.0, 1e300] }")
+                four("{ type = \"polynomial\", coefficients = [0.0, 0.0, 1e300] }")
             ),
         ),
     ];

@@ -3,10 +3,12 @@
 //! `1 / e^2` and uses `T = e` as its termination tolerance.
 //!
 //! Built in: [`Constant`], [`Linear`] (`a + b tau`), [`Inverse`] (`c / tau + d`) and
-//! [`Polynomial`]. A user adds a model by implementing [`ErrorModel`] with
+//! [`Polynomial`], the four forms of [`TensionLaw`] (shared with the simulator's noise
+//! envelopes, with the same keys in files) with a `floor`. A user adds a model by implementing [`ErrorModel`] with
 //! `#[typetag::serde]` in their own crate (see `tests/custom_error_model.rs`).
 
 use serde::{Deserialize, Serialize};
+use sheave_model::TensionLaw;
 use std::fmt::Debug;
 
 /// Why an error model cannot give an expected error for a sample.
@@ -87,23 +89,23 @@ fn tension(aux: Option<f64>, model: &'static str) -> Result<f64, ErrorModelError
     aux.ok_or(ErrorModelError::MissingAux { model })
 }
 
-fn finite_params(name: &str, params: &[(&str, f64)]) -> Result<(), String> {
-    for (k, v) in params {
-        if !v.is_finite() {
-            return Err(format!(
-                "`{name}` parameter `{k}` = {v} is not finite; give a finite number in SI units"
-            ));
-        }
-    }
-    Ok(())
+/// A law's value at the sample's tension, floored: `max(law(tau), floor)` (a NaN
+/// expression gives the floor).
+fn floored(law: &TensionLaw<&[f64]>, aux: Option<f64>, floor: f64) -> Result<f64, ErrorModelError> {
+    let tau = tension(aux, law.name())?;
+    Ok(law.eval(tau).max(floor))
 }
 
-fn positive_floor(name: &str, floor: f64) -> Result<(), String> {
+/// The checks every tension-dependent model shares: finite coefficients
+/// ([`TensionLaw::validate`]) and a positive floor.
+fn validate_floored(law: &TensionLaw<&[f64]>, floor: f64) -> Result<(), String> {
+    law.validate().map_err(|e| e.to_string())?;
     if floor.is_finite() && floor > 0.0 {
         Ok(())
     } else {
         Err(format!(
-            "`{name}` parameter `floor` = {floor} must be positive (the smallest error the model may give, e.g. the sensor resolution)"
+            "`{}` parameter `floor` = {floor} must be positive (the smallest error the model may give, e.g. the sensor resolution)",
+            law.name()
         ))
     }
 }
@@ -114,7 +116,7 @@ fn default_floor() -> f64 {
     1e-6
 }
 
-/// A constant standard deviation: `e = std`.
+/// A constant standard deviation: `e = std` (the [`TensionLaw::Constant`] form).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Constant {
@@ -122,10 +124,17 @@ pub struct Constant {
     pub std: f64,
 }
 
+impl Constant {
+    /// The model's law.
+    pub fn law(&self) -> TensionLaw<&'static [f64]> {
+        TensionLaw::Constant { std: self.std }
+    }
+}
+
 #[typetag::serde(name = "constant")]
 impl ErrorModel for Constant {
     fn expected_error(&self, _aux: Option<f64>) -> Result<f64, ErrorModelError> {
-        Ok(self.std)
+        Ok(self.law().eval(0.0))
     }
     fn needs_aux(&self) -> bool {
         false
@@ -142,10 +151,10 @@ impl ErrorModel for Constant {
     }
 }
 
-/// Linear in tension: `e = max(a + b tau, floor)`, with `b < 0` for an error that
-/// falls as the cable tightens (the tension-aware paper's Eq. 9). The floor keeps `e`
-/// positive where the line crosses zero at high tension (several of the paper's
-/// Table 1 lines do inside the tension range).
+/// Linear in tension: `e = max(a + b tau, floor)` (the [`TensionLaw::Linear`] form),
+/// with `b < 0` for an error that falls as the cable tightens (the tension-aware
+/// paper's Eq. 9). The floor keeps `e` positive where the line crosses zero at high
+/// tension (several of the paper's Table 1 lines do inside the tension range).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Linear {
@@ -158,31 +167,32 @@ pub struct Linear {
     pub floor: f64,
 }
 
-#[typetag::serde(name = "linear")]
-impl ErrorModel for Linear {
-    fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
-        let tau = tension(aux, "linear")?;
-        Ok((self.a + self.b * tau).max(self.floor))
-    }
-    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
-        // A line is not positive on an end of the interval, or nowhere.
-        if self.a + self.b * lo <= 0.0 {
-            Some(lo)
-        } else if self.a + self.b * hi <= 0.0 {
-            Some(-self.a / self.b)
-        } else {
-            None
+impl Linear {
+    /// The model's law, before its floor.
+    pub fn law(&self) -> TensionLaw<&'static [f64]> {
+        TensionLaw::Linear {
+            a: self.a,
+            b: self.b,
         }
-    }
-    fn validate(&self) -> Result<(), String> {
-        finite_params("linear", &[("a", self.a), ("b", self.b)])?;
-        positive_floor("linear", self.floor)
     }
 }
 
-/// Inverse in tension: `e = c / tau + d` (the tension-aware paper's Eq. 10), floored.
-/// As `tau -> 0+` the weight `1/e^2` vanishes smoothly; `tau <= 0` is a slack cable
-/// and an error.
+#[typetag::serde(name = "linear")]
+impl ErrorModel for Linear {
+    fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
+        floored(&self.law(), aux, self.floor)
+    }
+    fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
+        self.law().non_positive_in(lo, hi)
+    }
+    fn validate(&self) -> Result<(), String> {
+        validate_floored(&self.law(), self.floor)
+    }
+}
+
+/// Inverse in tension: `e = max(c / tau + d, floor)` (the [`TensionLaw::Inverse`]
+/// form, the tension-aware paper's Eq. 10). As `tau -> 0+` the weight `1/e^2`
+/// vanishes smoothly; `tau <= 0` is a slack cable and an error.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Inverse {
@@ -193,6 +203,16 @@ pub struct Inverse {
     /// Smallest error given (channel unit).
     #[serde(default = "default_floor")]
     pub floor: f64,
+}
+
+impl Inverse {
+    /// The model's law, before its floor.
+    pub fn law(&self) -> TensionLaw<&'static [f64]> {
+        TensionLaw::Inverse {
+            c: self.c,
+            d: self.d,
+        }
+    }
 }
 
 #[typetag::serde(name = "inverse")]
@@ -206,34 +226,25 @@ impl ErrorModel for Inverse {
             });
         }
         // c / tau may overflow to +inf for a tiny tau: that is a zero weight, not NaN.
-        Ok((self.c / tau + self.d).max(self.floor))
+        floored(&self.law(), Some(tau), self.floor)
     }
     fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
-        // With c >= 0, c / tau + d falls as tau grows: its smallest value is at hi.
-        if hi > 0.0 && self.c / hi + self.d <= 0.0 {
-            let lo = lo.max(f64::MIN_POSITIVE);
-            Some(if self.c / lo + self.d <= 0.0 {
-                lo
-            } else {
-                -self.c / self.d
-            })
-        } else {
-            None
-        }
+        self.law().non_positive_in(lo, hi)
     }
     fn validate(&self) -> Result<(), String> {
-        finite_params("inverse", &[("c", self.c), ("d", self.d)])?;
+        self.law().validate().map_err(|e| e.to_string())?;
         if self.c < 0.0 {
             return Err(format!(
                 "`inverse` parameter `c` = {} must not be negative (the error must grow as tension falls)",
                 self.c
             ));
         }
-        positive_floor("inverse", self.floor)
+        validate_floored(&self.law(), self.floor)
     }
 }
 
-/// Polynomial in tension: `e = max(sum_k coefficients[k] tau^k, floor)`.
+/// Polynomial in tension: `e = max(sum_k coefficients[k] tau^k, floor)` (the
+/// [`TensionLaw::Polynomial`] form).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Polynomial {
@@ -244,43 +255,25 @@ pub struct Polynomial {
     pub floor: f64,
 }
 
+impl Polynomial {
+    /// The model's law, before its floor (borrowing the coefficients).
+    pub fn law(&self) -> TensionLaw<&[f64]> {
+        TensionLaw::Polynomial {
+            coefficients: &self.coefficients,
+        }
+    }
+}
+
 #[typetag::serde(name = "polynomial")]
 impl ErrorModel for Polynomial {
     fn expected_error(&self, aux: Option<f64>) -> Result<f64, ErrorModelError> {
-        let tau = tension(aux, "polynomial")?;
-        let e = self
-            .coefficients
-            .iter()
-            .rev()
-            .fold(0.0, |acc, c| acc * tau + c);
-        Ok(if e.is_nan() {
-            self.floor
-        } else {
-            e.max(self.floor)
-        })
+        floored(&self.law(), aux, self.floor)
     }
     fn non_positive_in(&self, lo: f64, hi: f64) -> Option<f64> {
-        // Sampled at 257 points (assumed fine enough for the low degrees fitted).
-        (0..=256)
-            .map(|k| lo + (hi - lo) * k as f64 / 256.0)
-            .find(|&tau| {
-                self.coefficients
-                    .iter()
-                    .rev()
-                    .fold(0.0, |acc, c| acc * tau + c)
-                    <= 0.0
-            })
+        self.law().non_positive_in(lo, hi)
     }
     fn validate(&self) -> Result<(), String> {
-        if self.coefficients.is_empty() {
-            return Err("`polynomial` needs at least one coefficient".into());
-        }
-        for (k, c) in self.coefficients.iter().enumerate() {
-            if !c.is_finite() {
-                return Err(format!("`polynomial` coefficient {k} = {c} is not finite"));
-            }
-        }
-        positive_floor("polynomial", self.floor)
+        validate_floored(&self.law(), self.floor)
     }
 }
 

@@ -9,6 +9,8 @@
 //! - [`description`]: the TOML schema of `robots/*.toml` and its validation.
 //! - [`error`]: the one located error (what, where, how to fix) of every crate.
 //! - [`signal`]: the dataset signals (what a log's column holds) and channel groups.
+//! - [`tension_law`]: the four forms of a function of cable tension, shared by the
+//!   simulator's noise envelopes and the estimator's error models.
 //! - [`interference`]: the closest approach of every pair of cables at a pose.
 //! - [`jacobian_check`]: analytic derivatives against central finite differences.
 
@@ -22,6 +24,7 @@ pub mod jacobian_check;
 pub mod pose;
 pub mod robot;
 pub mod signal;
+pub mod tension_law;
 
 pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
 pub use error::{Error, Location};
@@ -35,3 +38,4 @@ pub use robot::{
     Robot, RobotClass, SwivelEncoder, Tracker,
 };
 pub use signal::{ChannelGroup, Signal};
+pub use tension_law::TensionLaw;

@@ -1,7 +1,7 @@
 //! Each effect changes the channels it claims and no other, with magnitudes checked
 //! by hand where the effect is a pure sensor effect; datasets are deterministic.
 
-use sheave_model::{PoseVector, Robot, rotation_rpy, rpy_from_rotation};
+use sheave_model::{PoseVector, Robot, TensionLaw, rotation_rpy, rpy_from_rotation};
 use sheave_sim::effects::*;
 use sheave_sim::envelope::Envelope;
 use sheave_sim::{Dataset, Effect, Scenario, Simulator, Step, Truth};
@@ -147,7 +147,7 @@ fn every_effect_changes_only_its_channels() {
             offsets: vec![0.0, 0.01, 0.0, 0.0],
         }),
         Box::new(SwivelFriction {
-            envelopes: vec![Envelope::Constant { value: 1e-3 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 1e-3 }); n],
         }),
         Box::new(AhrsMisalignment {
             rpy: [0.01, 0.0, 0.02],
@@ -186,7 +186,7 @@ fn every_effect_changes_only_its_channels() {
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Swivel,
-            envelopes: vec![Envelope::Inverse { c: 0.16, d: 4.7e-3 }; n],
+            envelopes: vec![Envelope(TensionLaw::Inverse { c: 0.16, d: 4.7e-3 }); n],
         }),
         Box::new(Payload {
             mass: 2.0,
@@ -227,7 +227,7 @@ fn every_effect_changes_only_its_channels() {
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Laser,
-            envelopes: vec![Envelope::Constant { value: 2.5e-4 }; 8],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 2.5e-4 }); 8],
         }),
     );
 }
@@ -281,10 +281,10 @@ fn sensor_effects_match_hand_calculations() {
         assert!((b.tensions[1].unwrap() - (1.02 * a.tensions[1].unwrap() + 1.0)).abs() < 1e-9);
     }
     // Tension noise: uniform inside the envelope, reaching near its bound.
-    let env = Envelope::Linear {
+    let env = Envelope(TensionLaw::Linear {
         a: 9.213e-3,
         b: -3.8e-5,
-    };
+    });
     let ds = simulate(
         &r,
         vec![Box::new(TensionNoise {
@@ -422,7 +422,7 @@ fn correlated_noise_keeps_its_spread_and_envelope() {
         }),
         Box::new(TensionNoise {
             channel: ChannelGroup::Length,
-            envelopes: vec![Envelope::Constant { value: 2e-3 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 2e-3 }); n],
             correlation_time: Some(2.0),
         }),
     ];
@@ -473,7 +473,7 @@ fn repeated_replacing_effect_is_refused() {
         "{e}"
     );
     // Two tension-noise sources add up, so they may repeat.
-    let text = "name = \"two-noises\"\n[[effect]]\ntype = \"tension_noise\"\nchannel = \"length\"\nenvelopes = [{ model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }]\n[[effect]]\ntype = \"tension_noise\"\nchannel = \"swivel\"\nenvelopes = [{ model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }, { model = \"constant\", value = 1e-3 }]\n";
+    let text = "name = \"two-noises\"\n[[effect]]\ntype = \"tension_noise\"\nchannel = \"length\"\nenvelopes = [{ type = \"constant\", std = 1e-3 }, { type = \"constant\", std = 1e-3 }, { type = \"constant\", std = 1e-3 }, { type = \"constant\", std = 1e-3 }]\n[[effect]]\ntype = \"tension_noise\"\nchannel = \"swivel\"\nenvelopes = [{ type = \"constant\", std = 1e-3 }, { type = \"constant\", std = 1e-3 }, { type = \"constant\", std = 1e-3 }, { type = \"constant\", std = 1e-3 }]\n";
     let sc = Scenario::from_toml_str(text, "two.toml").unwrap();
     assert!(sc.perturbations(&r).is_ok());
 }

@@ -27,8 +27,8 @@
 
 use crate::envelope::Envelope;
 pub use crate::perturbations::{CreepParams, PayloadParams, Perturbations, TensionNoiseParams};
-use sheave_model::Robot;
 pub use sheave_model::signal::{ChannelGroup, Signal};
+use sheave_model::{Location, Robot};
 use std::fmt;
 
 mod ahrs;
@@ -155,7 +155,8 @@ fn envelope_within(
     unit: &str,
 ) -> Result<(), String> {
     for (k, (e, c)) in envelopes.iter().zip(robot.cables()).enumerate() {
-        e.validate()?;
+        e.validate()
+            .map_err(|err| err.at(Location::other(format!("`{key}[{k}]`"))).to_string())?;
         for j in 0..=100 {
             let tau = c.tension_max * j as f64 / 100.0;
             let v = e.eval(tau);

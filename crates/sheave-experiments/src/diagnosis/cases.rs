@@ -2,6 +2,7 @@
 //! truth), and what the answer should be. Magnitudes not from a paper or a shipped
 //! scenario are marked "assumed".
 
+use sheave_model::TensionLaw;
 use sheave_sim::Effect;
 use sheave_sim::effects::*;
 use sheave_sim::envelope::Envelope;
@@ -77,12 +78,12 @@ pub(crate) fn ipanema3_noise(n: usize) -> Effects {
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Length,
-            envelopes: vec![Envelope::Constant { value: 5e-4 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 5e-4 }); n],
         }),
         Box::new(TensionNoise {
             correlation_time: None,
             channel: ChannelGroup::Laser,
-            envelopes: vec![Envelope::Constant { value: 2.5e-4 }; n],
+            envelopes: vec![Envelope(TensionLaw::Constant { std: 2.5e-4 }); n],
         }),
         Box::new(LoadCellNoise { std: vec![0.5; n] }),
     ]
