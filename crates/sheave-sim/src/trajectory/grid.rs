@@ -1,20 +1,38 @@
 //! The `grid` trajectory: static poses on a grid, each settled and then recorded.
 
-use super::{MAX_STEPS, Step, Trajectory, TrajectorySource};
+use super::{Fields, MAX_STEPS, Step, TrajectorySource};
 use crate::error::SimError;
 use crate::simulator::check_memory;
 use sheave_model::{PoseVector, Robot};
 
-impl TrajectorySource {
-    /// The poses of a `grid` trajectory in visiting order (serpentine rows if the file
-    /// says so), after checking the grid: non-empty finite `x` and `y`, non-negative
-    /// `settle` and `record`, positive `sample_period` and `settle_step`, and an
-    /// expansion of at most [`MAX_STEPS`] steps. The one place grid files are checked,
-    /// for the simulator's own expansion and for controllers that walk the grid.
-    pub fn grid_poses(&self) -> Result<Vec<PoseVector>, SimError> {
-        let file = self.path.display().to_string();
-        let bad = |what: String, fix: &str| SimError::new(&file, what, fix);
-        let Trajectory::Grid {
+/// The fields of a `grid` trajectory, as `Trajectory::fields` matched them.
+pub(super) struct GridFields<'a> {
+    /// x values (m).
+    pub x: &'a [f64],
+    /// y values (m).
+    pub y: &'a [f64],
+    /// Height (m).
+    pub z: f64,
+    /// Roll, pitch, yaw (rad).
+    pub orientation: [f64; 3],
+    /// Settle time per pose (s).
+    pub settle: f64,
+    /// Recording time per pose (s).
+    pub record: f64,
+    /// Sample period while recording (s).
+    pub sample_period: f64,
+    /// Time step while settling (s).
+    pub settle_step: f64,
+    /// Visit the rows alternately left-right and right-left.
+    pub serpentine: bool,
+}
+
+impl GridFields<'_> {
+    /// The poses in visiting order, after checking the grid (see
+    /// [`TrajectorySource::grid_poses`]); `file` names the trajectory in errors.
+    fn poses(&self, file: &str) -> Result<Vec<PoseVector>, SimError> {
+        let bad = |what: String, fix: &str| SimError::new(file, what, fix);
+        let GridFields {
             x,
             y,
             z,
@@ -24,27 +42,20 @@ impl TrajectorySource {
             sample_period,
             settle_step,
             serpentine,
-            ..
-        } = &self.trajectory
-        else {
-            return Err(bad(
-                "this trajectory is not a `grid`".into(),
-                "use a `type = \"grid\"` file such as models/trajectories/ipanema3-grid.toml",
-            ));
-        };
+        } = *self;
         let finite = x
             .iter()
             .chain(y)
-            .chain(orientation)
-            .chain([z, settle, record, sample_period, settle_step])
+            .chain(&orientation)
+            .chain(&[z, settle, record, sample_period, settle_step])
             .all(|v| v.is_finite());
         if !finite
             || x.is_empty()
             || y.is_empty()
-            || *sample_period <= 0.0
-            || *settle_step <= 0.0
-            || *settle < 0.0
-            || *record < 0.0
+            || sample_period <= 0.0
+            || settle_step <= 0.0
+            || settle < 0.0
+            || record < 0.0
         {
             return Err(bad(
                 "a grid needs non-empty finite `x` and `y`, a finite `z` and `orientation`, non-negative `settle`, `record` and positive `sample_period`, `settle_step`".into(),
@@ -63,7 +74,7 @@ impl TrajectorySource {
         }
         let mut poses = Vec::with_capacity(x.len() * y.len());
         for (row, &yv) in y.iter().enumerate() {
-            let reversed = *serpentine && row % 2 == 1;
+            let reversed = serpentine && row % 2 == 1;
             let xs: Box<dyn Iterator<Item = &f64>> = if reversed {
                 Box::new(x.iter().rev())
             } else {
@@ -73,7 +84,7 @@ impl TrajectorySource {
                 poses.push(PoseVector::new(
                     xv,
                     yv,
-                    *z,
+                    z,
                     orientation[0],
                     orientation[1],
                     orientation[2],
@@ -82,29 +93,43 @@ impl TrajectorySource {
         }
         Ok(poses)
     }
+}
+
+impl TrajectorySource {
+    /// The poses of a `grid` trajectory in visiting order (serpentine rows if the file
+    /// says so), after checking the grid: non-empty finite `x` and `y`, non-negative
+    /// `settle` and `record`, positive `sample_period` and `settle_step`, and an
+    /// expansion of at most [`MAX_STEPS`] steps. The one place grid files are checked,
+    /// for the simulator's own expansion and for controllers that walk the grid.
+    pub fn grid_poses(&self) -> Result<Vec<PoseVector>, SimError> {
+        let file = self.path.display().to_string();
+        match self.trajectory.fields() {
+            Fields::Grid(grid) => grid.poses(&file),
+            _ => Err(SimError::new(
+                &file,
+                "this trajectory is not a `grid`",
+                "use a `type = \"grid\"` file such as models/trajectories/ipanema3-grid.toml",
+            )),
+        }
+    }
 
     /// Expands a `grid` trajectory into steps for `robot`, at most `limit` recorded ones.
     pub(super) fn expand_grid(
         &self,
+        grid: GridFields<'_>,
         robot: &Robot,
         limit: Option<usize>,
     ) -> Result<Vec<Step>, SimError> {
         let file = self.path.display().to_string();
         let bad = |what: String, fix: &str| SimError::new(&file, what, fix);
-        let Trajectory::Grid {
+        let poses = grid.poses(&file)?;
+        let GridFields {
             settle,
             record,
             sample_period,
             settle_step,
             ..
-        } = &self.trajectory
-        else {
-            return Err(bad(
-                "this trajectory is not a `grid`".into(),
-                "use a `type = \"grid\"` file such as models/trajectories/ipanema3-grid.toml",
-            ));
-        };
-        let poses = self.grid_poses()?;
+        } = grid;
         let per_pose_settle = (settle / settle_step).ceil() as usize;
         let per_pose_record = ((record / sample_period).round() as usize).max(1);
         let recorded = limit.map_or(poses.len() * per_pose_record, |l| {
@@ -120,7 +145,7 @@ impl TrajectorySource {
             // settles the full `settle`) strictly before the first recorded
             // sample at t + settle.
             let mut k = 0;
-            while (k as f64) * settle_step < *settle - 1e-9 {
+            while (k as f64) * settle_step < settle - 1e-9 {
                 steps.push(Step {
                     t: t + k as f64 * settle_step,
                     pose,
@@ -130,8 +155,7 @@ impl TrajectorySource {
                 k += 1;
             }
             t += settle;
-            let rec_n = ((record / sample_period).round() as usize).max(1);
-            for k in 0..rec_n {
+            for k in 0..per_pose_record {
                 if limit.is_some_and(|l| recorded >= l) {
                     break 'outer;
                 }
@@ -152,6 +176,7 @@ impl TrajectorySource {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::trajectory::Trajectory;
     use std::path::PathBuf;
 
     #[test]

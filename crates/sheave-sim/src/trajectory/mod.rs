@@ -31,8 +31,10 @@ mod pose_csv;
 mod raster;
 mod scan;
 
+use grid::GridFields;
 use pose_csv::read_csv_poses;
 pub use raster::{Raster, balanced_yaw};
+use scan::ScanFields;
 
 /// One step of an expanded trajectory.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -158,17 +160,79 @@ impl TrajectorySource {
 
     /// Expands the trajectory into steps for `robot`, at most `limit` recorded ones.
     pub fn steps(&self, robot: &Robot, limit: Option<usize>) -> Result<Vec<Step>, SimError> {
-        match &self.trajectory {
-            Trajectory::Scan { .. } => self.expand_scan(robot, limit),
-            Trajectory::Grid { .. } => self.expand_grid(robot, limit),
+        match self.trajectory.fields() {
+            Fields::Scan(scan) => self.expand_scan(scan, robot, limit),
+            Fields::Grid(grid) => self.expand_grid(grid, robot, limit),
+            Fields::Csv {
+                file,
+                sample_period,
+            } => {
+                let p = self.path.parent().unwrap_or(Path::new(".")).join(file);
+                read_csv_poses(&p, sample_period, limit, robot)
+            }
+        }
+    }
+}
+
+/// A trajectory's fields by kind, matched once: each expansion gets the fields of its
+/// own kind.
+enum Fields<'a> {
+    Scan(ScanFields<'a>),
+    Grid(GridFields<'a>),
+    Csv {
+        file: &'a str,
+        sample_period: Option<f64>,
+    },
+}
+
+impl Trajectory {
+    /// The fields of this trajectory's kind.
+    fn fields(&self) -> Fields<'_> {
+        match self {
+            Trajectory::Scan {
+                speed,
+                sample_period,
+                samples,
+                waypoints,
+                raster,
+                ..
+            } => Fields::Scan(ScanFields {
+                speed: *speed,
+                sample_period: *sample_period,
+                samples: *samples,
+                waypoints,
+                raster: raster.as_ref(),
+            }),
+            Trajectory::Grid {
+                x,
+                y,
+                z,
+                orientation,
+                settle,
+                record,
+                sample_period,
+                settle_step,
+                serpentine,
+                ..
+            } => Fields::Grid(GridFields {
+                x,
+                y,
+                z: *z,
+                orientation: *orientation,
+                settle: *settle,
+                record: *record,
+                sample_period: *sample_period,
+                settle_step: *settle_step,
+                serpentine: *serpentine,
+            }),
             Trajectory::Csv {
-                file: csv_file,
+                file,
                 sample_period,
                 ..
-            } => {
-                let p = self.path.parent().unwrap_or(Path::new(".")).join(csv_file);
-                read_csv_poses(&p, *sample_period, limit, robot)
-            }
+            } => Fields::Csv {
+                file,
+                sample_period: *sample_period,
+            },
         }
     }
 }

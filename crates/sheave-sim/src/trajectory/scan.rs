@@ -1,48 +1,55 @@
 //! The `scan` trajectory: a polyline (explicit waypoints or a raster) sampled at
 //! constant speed, back and forth until the number of samples exists.
 
-use super::{MAX_STEPS, Step, Trajectory, TrajectorySource, raster::raster_points};
+use super::{MAX_STEPS, Raster, Step, TrajectorySource, raster::raster_points};
 use crate::error::SimError;
 use crate::simulator::check_memory;
 use sheave_model::{PoseVector, Robot};
+
+/// The fields of a `scan` trajectory, as `Trajectory::fields` matched them.
+pub(super) struct ScanFields<'a> {
+    /// Speed along the path (m/s).
+    pub speed: f64,
+    /// Sample period (s).
+    pub sample_period: f64,
+    /// Number of samples.
+    pub samples: usize,
+    /// Explicit waypoints.
+    pub waypoints: &'a [[f64; 6]],
+    /// Generated serpentine path (used when `waypoints` is empty).
+    pub raster: Option<&'a Raster>,
+}
 
 impl TrajectorySource {
     /// Expands a `scan` trajectory into steps for `robot`, at most `limit` recorded ones.
     pub(super) fn expand_scan(
         &self,
+        scan: ScanFields<'_>,
         robot: &Robot,
         limit: Option<usize>,
     ) -> Result<Vec<Step>, SimError> {
         let file = self.path.display().to_string();
         let bad = |what: String, fix: &str| SimError::new(&file, what, fix);
-        let Trajectory::Scan {
+        let ScanFields {
             speed,
             sample_period,
             samples,
             waypoints,
             raster,
-            ..
-        } = &self.trajectory
-        else {
-            return Err(bad(
-                "this trajectory is not a `scan`".into(),
-                "use a `type = \"scan\"` file such as models/trajectories/irma4u-scan.toml",
-            ));
-        };
-        if !(speed.is_finite() && *speed > 0.0 && sample_period.is_finite() && *sample_period > 0.0)
-        {
+        } = scan;
+        if !(speed.is_finite() && speed > 0.0 && sample_period.is_finite() && sample_period > 0.0) {
             return Err(bad(
                 format!("`speed` ({speed}) and `sample_period` ({sample_period}) must be positive"),
                 "give m/s and s, e.g. speed = 0.01, sample_period = 0.1",
             ));
         }
-        if *samples == 0 {
+        if samples == 0 {
             return Err(bad(
                 "`samples` = 0: the scan would write an empty dataset".into(),
                 "give the number of samples to record, e.g. samples = 1000",
             ));
         }
-        if *samples > MAX_STEPS {
+        if samples > MAX_STEPS {
             return Err(bad(
                 format!(
                     "`samples` = {samples} is more than the {MAX_STEPS} a run may hold in memory"
@@ -50,7 +57,7 @@ impl TrajectorySource {
                 "split the scan into several files, or lower `samples`",
             ));
         }
-        let n = limit.map_or(*samples, |l| l.min(*samples));
+        let n = limit.map_or(samples, |l| l.min(samples));
         check_memory(robot, n, n).map_err(|m| {
             bad(
                 m,
@@ -95,7 +102,7 @@ impl TrajectorySource {
                 "lower `speed` or `sample_period` so that a sample advances less than the path's length",
             ));
         }
-        Ok(scan_steps(&pts, *speed, *sample_period, n))
+        Ok(scan_steps(&pts, speed, sample_period, n))
     }
 }
 
