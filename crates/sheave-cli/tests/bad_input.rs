@@ -1,46 +1,14 @@
 //! Bad input: one clear error line on stderr saying what, where and how to fix, exit
 //! code 2, never a panic.
 
+mod common;
+use common::*;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
-
-fn tmp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sheave-bad-input-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-/// Runs `sheave args...`, asserts exit 2 and one error line, returns the line.
-fn fails(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_sheave"))
-        .args(args)
-        .output()
-        .unwrap();
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(2), "args {args:?}: stderr {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "one line expected, got: {err}");
-    assert!(lines[0].starts_with("error: "), "{err}");
-    assert!(
-        String::from_utf8_lossy(&out.stdout).is_empty(),
-        "no partial output on error"
-    );
-    lines[0].to_string()
-}
-
 fn irma() -> String {
-    std::fs::read_to_string(repo("robots/irma4u.toml")).unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    robot_text("irma4u")
 }
 
 #[test]
@@ -130,7 +98,7 @@ fn pose_with_undefined_pulley_geometry() {
     // Puts cable 1's platform anchor on its swivel axis (y = -1.155, z = 1.839).
     let e = fails(&[
         "check",
-        s(&repo("robots/irma4u.toml")),
+        s(&repo_path("robots/irma4u.toml")),
         "--pose",
         "0,-1.08,1.573,0,0,0",
     ]);
@@ -152,9 +120,9 @@ fn estimate(models: &str, data: &Path) -> String {
     fails(&[
         "estimate",
         "--robot",
-        s(&repo("robots/irma4u.toml")),
+        s(&repo_path("robots/irma4u.toml")),
         "--errors",
-        s(&repo(models)),
+        s(&repo_path(models)),
         "--data",
         s(data),
     ])
@@ -200,9 +168,9 @@ fn slack_cable_under_inverse_model_is_estimated_not_refused() {
             .args([
                 "estimate",
                 "--robot",
-                s(&repo("robots/irma4u.toml")),
+                s(&repo_path("robots/irma4u.toml")),
                 "--errors",
-                s(&repo("models/irma4u-inverse.toml")),
+                s(&repo_path("models/irma4u-inverse.toml")),
                 "--data",
                 s(&dataset(
                     HEAD,
@@ -228,7 +196,7 @@ fn slack_cable_under_inverse_model_is_estimated_not_refused() {
 
 #[test]
 fn unknown_channel_and_error_model_types() {
-    let m = std::fs::read_to_string(repo("models/irma4u-constant.toml")).unwrap();
+    let m = std::fs::read_to_string(repo_path("models/irma4u-constant.toml")).unwrap();
     let p = tmp(
         "bad-channel.toml",
         &m.replacen("type = \"swivel_angle\"", "type = \"swivel\"", 1),
@@ -236,7 +204,7 @@ fn unknown_channel_and_error_model_types() {
     let e = fails(&[
         "estimate",
         "--robot",
-        s(&repo("robots/irma4u.toml")),
+        s(&repo_path("robots/irma4u.toml")),
         "--errors",
         s(&p),
         "--data",
@@ -253,7 +221,7 @@ fn unknown_channel_and_error_model_types() {
     let e = fails(&[
         "estimate",
         "--robot",
-        s(&repo("robots/irma4u.toml")),
+        s(&repo_path("robots/irma4u.toml")),
         "--errors",
         s(&p),
         "--data",
@@ -267,7 +235,7 @@ fn unknown_channel_and_error_model_types() {
     let e = fails(&[
         "estimate",
         "--robot",
-        s(&repo("robots/irma4u.toml")),
+        s(&repo_path("robots/irma4u.toml")),
         "--errors",
         s(&p),
         "--data",
@@ -298,22 +266,16 @@ fn estimate_from_an_undefined_start_pose() {
     );
 }
 
-fn tmp_bytes(name: &str, bytes: &[u8]) -> PathBuf {
-    let p = tmp(name, "");
-    std::fs::write(&p, bytes).unwrap();
-    p
-}
-
 #[test]
 fn non_utf8_files_are_named_as_such_with_their_place() {
     // A Latin-1 `é` in a comment of line 2, column 6 (byte offset 16).
     let latin1 = b"name = \"x\"\n# caf\xe9\n";
     let toml = tmp_bytes("latin1.toml", latin1);
     let csv = tmp_bytes("latin1.csv", b"t,l_1\n0,1\xff\n");
-    let robot = repo("robots/irma4u.toml");
+    let robot = repo_path("robots/irma4u.toml");
     let (models, scenario) = (
-        repo("models/irma4u-constant.toml"),
-        repo("models/scenarios/irma4u-noise.toml"),
+        repo_path("models/irma4u-constant.toml"),
+        repo_path("models/scenarios/irma4u-noise.toml"),
     );
     let cases: [(Vec<&str>, &str, &str); 5] = [
         (vec!["check", s(&toml)], "robot file", "latin1.toml:2:6:"),

@@ -2,27 +2,8 @@
 //! tensions that cannot hold the platform, the stiffness's weakest direction; and it
 //! refuses singular platforms and absurd magnitudes with one error line.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
-
-fn tmp(name: &str, text: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sheave-check-sanity-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let p = dir.join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sheave"))
-        .args(args)
-        .output()
-        .unwrap()
-}
+mod common;
+use common::*;
 
 /// `sheave check` that succeeds; returns stdout.
 fn checks(args: &[&str]) -> String {
@@ -37,32 +18,11 @@ fn checks(args: &[&str]) -> String {
     text
 }
 
-/// `sheave check` that fails with one located error line and exit 2; returns it.
-fn fails(args: &[&str]) -> String {
-    let out = run(args);
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(2), "args {args:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "one line expected: {err}");
-    assert!(lines[0].starts_with("error: "), "{err}");
-    assert!(out.stdout.is_empty(), "no partial output");
-    lines[0].to_string()
-}
-
-fn robot(name: &str) -> String {
-    std::fs::read_to_string(repo(&format!("robots/{name}.toml"))).unwrap()
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 #[test]
 fn crossing_cables_are_reported() {
     // Swap the platform anchors of IRMA4U's cables 1 and 2: the two cables now run
     // from their pulleys across each other (mirror images about y = 0).
-    let t = robot("irma4u")
+    let t = robot_text("irma4u")
         .replacen(
             "platform_anchor = [0.075, -0.075, 0.266]",
             "platform_anchor = [0.075, TMP, 0.266]",
@@ -87,7 +47,7 @@ fn crossing_cables_are_reported() {
         "{out}"
     );
     // The shipped robot has no such warning.
-    let out = checks(&["check", s(&repo("robots/irma4u.toml"))]);
+    let out = checks(&["check", s(&repo_path("robots/irma4u.toml"))]);
     assert!(
         out.lines().next().unwrap().ends_with("irma4u is valid"),
         "{out}"
@@ -101,7 +61,7 @@ fn crossing_cables_are_reported() {
 
 #[test]
 fn coincident_platform_anchors_are_an_error() {
-    let mut t = robot("irma4u");
+    let mut t = robot_text("irma4u");
     for a in [
         "[0.075, -0.075, 0.266]",
         "[0.075, 0.075, 0.266]",
@@ -126,10 +86,10 @@ fn coincident_platform_anchors_are_an_error() {
 fn stiffness_names_the_weakest_direction() {
     // IRMA4U's pitch is held by gravity only (m g times the height of G above the
     // anchors' plane), far softer than its cables.
-    let out = checks(&["check", s(&repo("robots/irma4u.toml"))]);
+    let out = checks(&["check", s(&repo_path("robots/irma4u.toml"))]);
     assert!(out.contains("weakest direction: pitch, N m/rad"), "{out}");
     // Platform anchors 10 um apart: no stiffness in yaw left.
-    let mut t = robot("irma4u");
+    let mut t = robot_text("irma4u");
     for (a, b) in [
         ("[0.075, -0.075, 0.266]", "[0.00001, -0.00001, 0.266]"),
         ("[0.075, 0.075, 0.266]", "[0.00001, 0.00001, 0.266]"),
@@ -161,21 +121,21 @@ fn stiffness_names_the_weakest_direction() {
 #[test]
 fn tensions_outside_the_limits_are_reported() {
     // RoboCrane's 50 kg need about 189 N per cable; allow 100 N.
-    let t = robot("robocrane").replace("tension_max = 5000.0", "tension_max = 100.0");
+    let t = robot_text("robocrane").replace("tension_max = 5000.0", "tension_max = 100.0");
     let out = checks(&["check", s(&tmp("weak-crane.toml", &t))]);
     assert!(
         out.contains("warning: the cables cannot hold the platform's weight"),
         "{out}"
     );
     // IRMA4U needs about 59 N per cable; allow 50 N.
-    let t = robot("irma4u").replace("tension_max = 500.0", "tension_max = 50.0");
+    let t = robot_text("irma4u").replace("tension_max = 500.0", "tension_max = 50.0");
     let out = checks(&["check", s(&tmp("weak-irma.toml", &t))]);
     assert!(
         out.contains("warning: cable 1 needs 58.676 N to hold the platform, outside its limits"),
         "{out}"
     );
     // The shipped files are within their limits.
-    let out = checks(&["check", s(&repo("robots/robocrane.toml")), "--json"]);
+    let out = checks(&["check", s(&repo_path("robots/robocrane.toml")), "--json"]);
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     assert_eq!(v["statics"]["tensions"].as_array().unwrap().len(), 6);
     assert!(v["warnings"].as_array().unwrap().is_empty(), "{out}");
@@ -183,13 +143,13 @@ fn tensions_outside_the_limits_are_reported() {
 
 #[test]
 fn absurd_magnitudes_are_refused_not_printed_as_nan() {
-    let t = robot("irma4u").replacen("r = 0.030", "r = 1e308", 1);
+    let t = robot_text("irma4u").replacen("r = 0.030", "r = 1e308", 1);
     let e = fails(&["check", s(&tmp("huge-r.toml", &t))]);
     assert!(
         e.contains("cable[1].anchor.r") && e.contains("plausible range"),
         "{e}"
     );
-    let t = robot("irma4u").replacen(
+    let t = robot_text("irma4u").replacen(
         "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0]",
         "home = [0.0, 1e308, 0.6, 0.0, 0.0, 0.0]",
         1,
@@ -198,7 +158,7 @@ fn absurd_magnitudes_are_refused_not_printed_as_nan() {
     assert!(e.contains("`home`") && e.contains("y = 1e308 m"), "{e}");
     let e = fails(&[
         "check",
-        s(&repo("robots/irma4u.toml")),
+        s(&repo_path("robots/irma4u.toml")),
         "--pose",
         "0,0,1e300,0,0,0",
     ]);
@@ -206,7 +166,7 @@ fn absurd_magnitudes_are_refused_not_printed_as_nan() {
         e.contains("--pose z") && e.contains("plausible range"),
         "{e}"
     );
-    let t = robot("irma4u").replacen(
+    let t = robot_text("irma4u").replacen(
         "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0]",
         "home = [0.0, 0.0, 0.6, 0.0, 0.0, 0.0, 0.0, 0.0]",
         1,

@@ -72,6 +72,9 @@
 //! `cargo test --release -p sheave-cli --test effect_aware -- --nocapture` prints
 //! the table (about 5 s in release).
 
+mod common;
+use common::*;
+
 use nalgebra::{Matrix3, Vector3};
 use sheave_estimate::{ChannelSet, EffectModel, Estimator, GaussNewton, Summary, Termination};
 use sheave_model::{Pose, PoseVector, Robot, TensionLaw, rotation_angle};
@@ -80,7 +83,7 @@ use sheave_sim::envelope::Envelope;
 use sheave_sim::scenario::Homing;
 use sheave_sim::trajectory::{Trajectory, TrajectorySource};
 use sheave_sim::{Effect, Scenario, Simulator, Step};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Samples left out at the end of every run (the latency model's held end values:
 /// the largest delay here is 2 s = 20 samples).
@@ -103,10 +106,6 @@ const DEV_ORI: f64 = 5e-5;
 const WORSE: f64 = 3.0;
 /// Smallest logged tension accepted (N, assumed: well clear of slack).
 const MIN_TENSION: f64 = 10.0;
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
 
 type Effects = Vec<Box<dyn Effect>>;
 
@@ -180,8 +179,8 @@ fn base_effects(rig: &Rig, base: Base) -> Effects {
 }
 
 fn irma4u() -> Rig {
-    let robot = Robot::load(repo("robots/irma4u.toml")).unwrap();
-    let src = TrajectorySource::load(repo("models/trajectories/irma4u-scan.toml")).unwrap();
+    let robot = Robot::load(repo_path("robots/irma4u.toml")).unwrap();
+    let src = TrajectorySource::load(repo_path("models/trajectories/irma4u-scan.toml")).unwrap();
     // A window of the scan around the point nearest the home pose (the middle line
     // of the lowest layer), re-timed to start at 0: well inside the workspace, where
     // every cable stays taut under the effects below (the scan's first line, at
@@ -210,7 +209,7 @@ fn irma4u() -> Rig {
 }
 
 fn ipanema3() -> Rig {
-    let robot = Robot::load(repo("robots/ipanema3.toml")).unwrap();
+    let robot = Robot::load(repo_path("robots/ipanema3.toml")).unwrap();
     // A straight scan through the home pose (assumed), inside the DCLM grid's
     // x, y in [-1, 1] m at z = 0 (models/trajectories/ipanema3-grid.toml).
     let text = r#"
@@ -301,7 +300,7 @@ fn estimate(
     data: &sheave_estimate::Dataset,
     model: Option<EffectModel>,
 ) -> Run {
-    let set = ChannelSet::load(repo(channels), &rig.robot).unwrap();
+    let set = ChannelSet::load(repo_path(channels), &rig.robot).unwrap();
     let solver = GaussNewton {
         termination: Termination {
             residual_tolerance: false,

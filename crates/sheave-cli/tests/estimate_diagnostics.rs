@@ -2,54 +2,11 @@
 //! `fit-errors` output (docs/estimation.md, docs/error-models.md, docs/datasets.md):
 //! each test runs the CLI as a user would and asserts what the user sees.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
+use common::*;
+
+use std::process::Output;
 use std::sync::OnceLock;
-
-fn repo(p: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(p)
-        .display()
-        .to_string()
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!(
-        "sheave-estimate-diagnostics-{}-{name}",
-        std::process::id()
-    ));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn run(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sheave"))
-        .args(args)
-        .output()
-        .unwrap()
-}
-
-/// Runs `sheave args...`, asserts success, returns stdout.
-fn ok(args: &[&str]) -> String {
-    let out = run(args);
-    assert!(
-        out.status.success(),
-        "sheave {args:?}: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).to_string()
-}
-
-/// Runs `sheave args...`, asserts exit 2 with one error line, returns it.
-fn refused(args: &[&str]) -> String {
-    let out = run(args);
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(2), "sheave {args:?}: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "one line: {err}");
-    err
-}
 
 /// A simulated 3442-sample IRMA4U scan with the tension-aware paper's noise (the
 /// length of the lab's free-swing log), written once per test run.
@@ -223,7 +180,7 @@ fn negative_and_missing_tensions_are_estimated_and_counted() {
     let bad = edited("malformed-tension.csv", &[7], |h, c| {
         set(h, c, "tau_3", "-0.5.9")
     });
-    let e = refused(&[
+    let e = fails(&[
         "estimate",
         "--robot",
         &repo("robots/irma4u.toml"),
@@ -240,7 +197,7 @@ fn negative_and_missing_tensions_are_estimated_and_counted() {
 fn load_error(name: &str, model: &str) -> String {
     let p = write(name, model);
     let robot = repo("robots/irma4u.toml");
-    refused(&[
+    fails(&[
         "estimate",
         "--robot",
         &robot,
@@ -369,7 +326,7 @@ fn impossible_readings_are_not_good_estimates() {
         "far-only.csv",
         &(text.lines().take(21).collect::<Vec<_>>().join("\n") + "\n"),
     );
-    let e = refused(&[
+    let e = fails(&[
         "estimate",
         "--robot",
         &repo("robots/irma4u.toml"),
@@ -390,7 +347,7 @@ fn unknown_columns_are_refused_by_name() {
         *l += ",1.5";
     }
     let p = write("l5.csv", &(lines.join("\n") + "\n"));
-    let e = refused(&[
+    let e = fails(&[
         "estimate",
         "--robot",
         &repo("robots/irma4u.toml"),
@@ -411,7 +368,7 @@ const ROW: &str = "0,1.7997,1.8002,1.8002,1.7997,0.8375,-0.8375,0.8375,-0.8375,6
 
 fn csv_error(name: &str, text: &str) -> String {
     let p = write(name, text);
-    refused(&[
+    fails(&[
         "estimate",
         "--robot",
         &repo("robots/irma4u.toml"),
@@ -518,7 +475,7 @@ fn fit_errors_writes_valid_files_for_any_path_and_robot_name() {
 fn fit_errors_refuses_a_non_finite_fit_with_its_row() {
     let data = edited("gt-huge.csv", &[40], |h, c| set(h, c, "gt_x", "1e300"));
     let d = tmpdir("fit-huge");
-    let e = refused(&[
+    let e = fails(&[
         "fit-errors",
         "--robot",
         &repo("robots/irma4u.toml"),

@@ -17,6 +17,9 @@
 //! `SHEAVE_GEN_KNOWN=1` also runs the generator classes that still fail (listed at
 //! [`known`]); they are off by default so that the suite guards what is fixed.
 
+mod common;
+use common::*;
+
 use proptest::prelude::*;
 use proptest::test_runner::{Config, FileFailurePersistence};
 use sheave_estimate::{ChannelSet, Dataset};
@@ -25,10 +28,6 @@ use sheave_sim::{Scenario, Trajectory, TrajectorySource};
 use std::path::{Path, PathBuf};
 use std::sync::OnceLock;
 use std::time::Duration;
-
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
 
 fn cases() -> u32 {
     std::env::var("PROPTEST_CASES")
@@ -53,7 +52,7 @@ fn known() -> bool {
 
 /// The shipped files of `dir` ending in `ext`, as (name, text).
 fn shipped(dir: &str, ext: &str) -> Vec<(String, String)> {
-    let mut v: Vec<(String, String)> = std::fs::read_dir(repo(dir))
+    let mut v: Vec<(String, String)> = std::fs::read_dir(repo_path(dir))
         .unwrap()
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == ext))
@@ -109,9 +108,9 @@ fn robot_for(file: &str) -> &'static Robot {
 fn dataset_text() -> &'static str {
     static V: OnceLock<String> = OnceLock::new();
     V.get_or_init(|| {
-        let robot = Robot::load(repo("robots/irma4u.toml")).unwrap();
-        let sc = Scenario::load(repo("models/scenarios/irma4u-noise.toml")).unwrap();
-        let tr = TrajectorySource::load(repo("models/trajectories/irma4u-scan.toml")).unwrap();
+        let robot = Robot::load(repo_path("robots/irma4u.toml")).unwrap();
+        let sc = Scenario::load(repo_path("models/scenarios/irma4u-noise.toml")).unwrap();
+        let tr = TrajectorySource::load(repo_path("models/trajectories/irma4u-scan.toml")).unwrap();
         let steps = tr.steps(&robot, Some(12)).unwrap();
         let mut sim = sheave_sim::Simulator::new(&robot, &sc, 0).unwrap();
         let ds = sim.run(&steps, "gen", &mut |_, _| {}).unwrap();
@@ -510,7 +509,7 @@ fn trajectory_case(
     std::fs::create_dir_all(&dir).unwrap();
     let file = dir.join("generated.toml");
     std::fs::write(&file, &text).unwrap();
-    let short = std::fs::read_to_string(repo("models/trajectories/irma4u-short.csv")).unwrap();
+    let short = std::fs::read_to_string(repo_path("models/trajectories/irma4u-short.csv")).unwrap();
     std::fs::write(
         dir.join("irma4u-short.csv"),
         csv.as_deref().unwrap_or(&short),
@@ -624,7 +623,7 @@ proptest! {
     #[test]
     fn trajectory_files(k in any::<usize>(), ms in mutations(), cs in mutations(), csv in any::<bool>()) {
         let (n, t) = &trajectories()[k % trajectories().len()];
-        let short = std::fs::read_to_string(repo("models/trajectories/irma4u-short.csv")).unwrap();
+        let short = std::fs::read_to_string(repo_path("models/trajectories/irma4u-short.csv")).unwrap();
         let csv = csv.then(|| mutate(&short, &cs));
         let r = trajectory_case(robot_for(n), mutate(t, &ms), csv, known());
         prop_assert!(r.is_ok(), "{}", r.unwrap_err());

@@ -4,37 +4,12 @@
 //! device or in a directory that cannot exist. Each is one error line, exit code 2,
 //! no panic, and no output file (or temporary) left behind.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+mod common;
+use common::*;
+
+use std::path::Path;
+use std::process::{Output, Stdio};
 use std::sync::OnceLock;
-
-fn repo(p: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(p)
-        .display()
-        .to_string()
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sheave-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn s(p: &Path) -> String {
-    p.display().to_string()
-}
-
-fn sheave(args: &[&str], stdout: Stdio) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_sheave"))
-        .args(args)
-        .stdout(stdout)
-        .stderr(Stdio::piped())
-        .output()
-        .unwrap()
-}
 
 /// Runs with stdout = /dev/full.
 fn to_full(args: &[&str]) -> Output {
@@ -42,39 +17,34 @@ fn to_full(args: &[&str]) -> Output {
         .write(true)
         .open("/dev/full")
         .unwrap();
-    sheave(args, Stdio::from(full))
+    run_to(args, Stdio::from(full))
 }
 
-/// The command failed with exit code 2 and one error line; returns it.
-fn one_error(out: &Output, args: &[&str]) -> String {
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(2), "sheave {args:?}: {err}");
-    assert!(!err.contains("panicked"), "sheave {args:?} panicked: {err}");
-    assert_eq!(err.trim_end().lines().count(), 1, "not one line: {err}");
-    assert!(err.starts_with("error: "), "{err}");
-    err
-}
-
+/// Refused with one error line (what the command printed before the refused write
+/// may stand on stdout).
 fn fails(args: &[&str]) -> String {
-    let out = sheave(args, Stdio::piped());
-    one_error(&out, args)
+    one_error(&run(args), args)
 }
 
-fn ok(args: &[&str]) {
-    let out = sheave(args, Stdio::null());
-    assert!(
-        out.status.success(),
-        "sheave {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+/// Each case is refused with an error line containing its needle.
+fn refused_with(cases: &[(Vec<String>, &str)]) {
+    for (args, needle) in cases {
+        let err = fails(&strs(args));
+        assert!(err.contains(needle), "sheave {args:?}: {err}");
+    }
+}
+
+/// Owned command-line words.
+fn words(args: &[&str]) -> Vec<String> {
+    args.iter().map(|a| a.to_string()).collect()
 }
 
 /// A small simulated IRMA4U log with ground truth, made once.
 fn dataset() -> &'static str {
     static DATA: OnceLock<String> = OnceLock::new();
     DATA.get_or_init(|| {
-        let d = tmpdir("data");
-        let data = s(&d.join("scan.csv"));
+        let d = fresh_dir("data");
+        let data = arg(&d.join("scan.csv"));
         ok(&[
             "simulate",
             "--robot",
@@ -109,77 +79,42 @@ fn listing(d: &Path) -> Vec<String> {
 // ---- standard output on a full device ---------------------------------------------
 
 #[test]
-fn check_to_a_full_stdout() {
-    let args = ["check", &robot()];
-    let args: Vec<&str> = args.iter().map(|a| a.as_ref()).collect();
-    let err = one_error(&to_full(&args), &args);
-    assert!(err.contains("standard output"), "{err}");
-    assert!(err.contains("No space left on device"), "{err}");
-}
-
-#[test]
-fn estimate_json_to_a_full_stdout() {
+fn every_command_to_a_full_stdout() {
+    let d = fresh_dir("full-stdout");
     let (r, m) = (robot(), repo("models/irma4u-constant.toml"));
-    let args = [
-        "estimate",
-        "--robot",
-        &r,
-        "--errors",
-        &m,
-        "--data",
-        dataset(),
-        "--json",
-    ];
-    let err = one_error(&to_full(&args), &args);
-    assert!(err.contains("standard output"), "{err}");
-}
-
-#[test]
-fn fit_errors_to_a_full_stdout() {
-    let d = tmpdir("fit-full");
-    let (r, o) = (robot(), s(&d.join("models")));
-    let args = ["fit-errors", "--robot", &r, "--data", dataset(), "-o", &o];
-    let err = one_error(&to_full(&args), &args);
-    assert!(err.contains("standard output"), "{err}");
-}
-
-#[test]
-fn simulate_to_a_full_stdout() {
-    let d = tmpdir("sim-full");
-    let o = s(&d.join("x.csv"));
-    let (r, sc, tr) = (
-        robot(),
+    let (sc, tr) = (
         repo("models/scenarios/irma4u-noise.toml"),
         repo("models/trajectories/irma4u-scan.toml"),
     );
-    let args = [
-        "simulate",
-        "--robot",
-        &r,
-        "--scenario",
-        &sc,
-        "--trajectory",
-        &tr,
-        "--samples",
-        "50",
-        "-o",
-        &o,
+    let (models, x) = (arg(&d.join("models")), arg(&d.join("x.csv")));
+    let data = dataset();
+    // What each command prints (a summary, "wrote ...", JSON) cannot be written.
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["check", &r],
+        vec![
+            "estimate", "--robot", &r, "--errors", &m, "--data", data, "--json",
+        ],
+        vec!["fit-errors", "--robot", &r, "--data", data, "-o", &models],
+        vec![
+            "simulate",
+            "--robot",
+            &r,
+            "--scenario",
+            &sc,
+            "--trajectory",
+            &tr,
+            "--samples",
+            "50",
+            "-o",
+            &x,
+        ],
+        vec!["diagnose", "--robot", &r, "--data", data],
+        vec!["diagnose", "--robot", &r, "--data", data, "--json"],
     ];
-    // What simulate prints (its summary, "wrote ...") cannot be written.
-    let err = one_error(&to_full(&args), &args);
-    assert!(err.contains("standard output"), "{err}");
-}
-
-#[test]
-fn diagnose_to_a_full_stdout() {
-    let r = robot();
-    for json in [false, true] {
-        let mut args = vec!["diagnose", "--robot", &r, "--data", dataset()];
-        if json {
-            args.push("--json");
-        }
-        let err = one_error(&to_full(&args), &args);
-        assert!(err.contains("standard output"), "{err}");
+    for args in &cases {
+        let err = one_error(&to_full(args), args);
+        assert!(err.contains("standard output"), "{args:?}: {err}");
+        assert!(err.contains("No space left on device"), "{args:?}: {err}");
     }
 }
 
@@ -187,75 +122,54 @@ fn diagnose_to_a_full_stdout() {
 
 #[test]
 fn diagnose_never_writes_over_an_input() {
-    let d = tmpdir("diag-input");
+    let d = fresh_dir("diag-input");
     let data = d.join("log.csv");
     std::fs::copy(dataset(), &data).unwrap();
     let before = std::fs::read(&data).unwrap();
     std::os::unix::fs::symlink(&data, d.join("link.csv")).unwrap();
     let r = robot();
     let dot = format!("{}/./log.csv", d.display());
-    let link = s(&d.join("link.csv"));
-    for out in [s(&data), dot, link.clone()] {
+    let link = arg(&d.join("link.csv"));
+    let mut cases = Vec::new();
+    for out in [arg(&data), dot, link.clone()] {
         for flag in ["-o", "--errors-out"] {
-            let args = [
-                "diagnose", "--robot", &r, "--data", &link, flag, &out, "--force",
-            ];
-            let err = fails(&args);
-            assert!(err.contains("also an input"), "{err}");
+            cases.push((
+                words(&[
+                    "diagnose", "--robot", &r, "--data", &link, flag, &out, "--force",
+                ]),
+                "also an input",
+            ));
         }
     }
     // The robot file is an input too.
-    let err = fails(&[
-        "diagnose",
-        "--robot",
-        &r,
-        "--data",
-        &s(&data),
-        "-o",
-        &r,
-        "--force",
-    ]);
-    assert!(err.contains("also an input"), "{err}");
+    let data_arg = arg(&data);
+    cases.push((
+        words(&[
+            "diagnose", "--robot", &r, "--data", &data_arg, "-o", &r, "--force",
+        ]),
+        "also an input",
+    ));
+    refused_with(&cases);
     assert_eq!(std::fs::read(&data).unwrap(), before);
     assert_eq!(listing(&d), ["link.csv", "log.csv"]);
 }
 
 #[test]
 fn diagnose_refuses_one_path_for_two_outputs() {
-    let d = tmpdir("diag-two");
-    let r = robot();
-    let a = s(&d.join("found.toml"));
+    let d = fresh_dir("diag-two");
+    let a = arg(&d.join("found.toml"));
     let b = format!("{}/./found.toml", d.display());
-    let err = fails(&[
-        "diagnose",
-        "--robot",
-        &r,
-        "--data",
-        dataset(),
-        "-o",
-        &a,
-        "--errors-out",
-        &b,
-    ]);
+    let err = fails(&strs(&diagnose_args(&["-o", &a, "--errors-out", &b])));
     assert!(err.contains("two outputs"), "{err}");
     assert!(listing(&d).is_empty());
 }
 
 #[test]
 fn diagnose_replaces_an_existing_output_only_with_force() {
-    let d = tmpdir("diag-force");
-    let r = robot();
+    let d = fresh_dir("diag-force");
     let found = d.join("found.toml");
     std::fs::write(&found, "keep me\n").unwrap();
-    let err = fails(&[
-        "diagnose",
-        "--robot",
-        &r,
-        "--data",
-        dataset(),
-        "-o",
-        &s(&found),
-    ]);
+    let err = fails(&strs(&diagnose_args(&["-o", &arg(&found)])));
     assert!(err.contains("--force"), "{err}");
     assert!(err.contains("found.toml"), "{err}");
     assert_eq!(std::fs::read_to_string(&found).unwrap(), "keep me\n");
@@ -263,30 +177,17 @@ fn diagnose_replaces_an_existing_output_only_with_force() {
     let rep = d.join("report");
     std::fs::create_dir(&rep).unwrap();
     std::fs::write(rep.join("report.md"), "old\n").unwrap();
-    let err = fails(&[
-        "diagnose",
-        "--robot",
-        &r,
-        "--data",
-        dataset(),
-        "--report",
-        &s(&rep),
-    ]);
+    let err = fails(&strs(&diagnose_args(&["--report", &arg(&rep)])));
     assert!(err.contains("--force"), "{err}");
     assert_eq!(listing(&rep), ["report.md"]);
     // With --force both are replaced, and nothing else is left in the folder.
-    ok(&[
-        "diagnose",
-        "--robot",
-        &r,
-        "--data",
-        dataset(),
+    ok(&strs(&diagnose_args(&[
         "-o",
-        &s(&found),
+        &arg(&found),
         "--report",
-        &s(&rep),
+        &arg(&rep),
         "--force",
-    ]);
+    ])));
     assert!(
         std::fs::read_to_string(&found)
             .unwrap()
@@ -299,23 +200,17 @@ fn diagnose_replaces_an_existing_output_only_with_force() {
 
 #[test]
 fn diagnose_on_a_full_device_writes_no_output_at_all() {
-    let d = tmpdir("diag-device");
-    let r = robot();
-    let found = s(&d.join("found.toml"));
-    let rep = s(&d.join("report"));
-    let err = fails(&[
-        "diagnose",
-        "--robot",
-        &r,
-        "--data",
-        dataset(),
+    let d = fresh_dir("diag-device");
+    let found = arg(&d.join("found.toml"));
+    let rep = arg(&d.join("report"));
+    let err = fails(&strs(&diagnose_args(&[
         "-o",
         &found,
         "--report",
         &rep,
         "--errors-out",
         "/dev/full",
-    ]);
+    ])));
     assert!(err.contains("/dev/full"), "{err}");
     assert!(err.contains("No space left on device"), "{err}");
     // Neither the effects file nor a report file exists, and no temporary is left.
@@ -336,42 +231,26 @@ fn diagnose_on_a_full_device_writes_no_output_at_all() {
 
 #[test]
 fn diagnose_into_a_directory_that_cannot_exist() {
-    let d = tmpdir("diag-nodir");
+    let d = fresh_dir("diag-nodir");
     let r = robot();
     let file = d.join("plain");
     std::fs::write(&file, "x").unwrap();
     for out in [
-        s(&d.join("missing/found.toml")),
-        s(&file.join("found.toml")),
-        s(&d),
+        arg(&d.join("missing/found.toml")),
+        arg(&file.join("found.toml")),
+        arg(&d),
     ] {
         let err = fails(&["diagnose", "--robot", &r, "--data", dataset(), "-o", &out]);
         assert!(err.contains(&out), "{err}");
     }
-    let err = fails(&[
-        "diagnose",
-        "--robot",
-        &r,
-        "--data",
-        dataset(),
-        "--report",
-        &s(&file),
-    ]);
+    let err = fails(&strs(&diagnose_args(&["--report", &arg(&file)])));
     assert!(err.contains("not a directory"), "{err}");
     assert_eq!(listing(&d), ["plain"]);
 }
 
 #[test]
 fn diagnose_writes_to_a_device_directly() {
-    ok(&[
-        "diagnose",
-        "--robot",
-        &robot(),
-        "--data",
-        dataset(),
-        "-o",
-        "/dev/null",
-    ]);
+    ok(&strs(&diagnose_args(&["-o", "/dev/null"])));
     assert!(!std::fs::metadata("/dev/null").unwrap().is_file());
 }
 
@@ -379,34 +258,31 @@ fn diagnose_writes_to_a_device_directly() {
 
 #[test]
 fn estimate_never_writes_over_an_input() {
-    let d = tmpdir("est-input");
+    let d = fresh_dir("est-input");
     let data = d.join("log.csv");
     std::fs::copy(dataset(), &data).unwrap();
     let before = std::fs::read(&data).unwrap();
     let (r, m) = (robot(), repo("models/irma4u-constant.toml"));
+    let data_arg = arg(&data);
     let dot = format!("{}/./log.csv", d.display());
-    for out in [s(&data), dot, r.clone(), m.clone()] {
-        let err = fails(&[
-            "estimate",
-            "--robot",
-            &r,
-            "--errors",
-            &m,
-            "--data",
-            &s(&data),
-            "-o",
-            &out,
-            "--force",
-        ]);
-        assert!(err.contains("also an input"), "{err}");
-    }
+    let cases: Vec<(Vec<String>, &str)> = [arg(&data), dot, r.clone(), m.clone()]
+        .iter()
+        .map(|out| {
+            let args = [
+                "estimate", "--robot", &r, "--errors", &m, "--data", &data_arg, "-o", out,
+                "--force",
+            ];
+            (words(&args), "also an input")
+        })
+        .collect();
+    refused_with(&cases);
     assert_eq!(std::fs::read(&data).unwrap(), before);
     assert_eq!(listing(&d), ["log.csv"]);
 }
 
 #[test]
 fn estimate_replaces_an_existing_output_only_with_force() {
-    let d = tmpdir("est-force");
+    let d = fresh_dir("est-force");
     let (r, m) = (robot(), repo("models/irma4u-constant.toml"));
     let poses = d.join("poses.csv");
     std::fs::write(&poses, "keep me\n").unwrap();
@@ -419,7 +295,7 @@ fn estimate_replaces_an_existing_output_only_with_force() {
         "--data",
         dataset(),
         "-o",
-        &s(&poses),
+        &arg(&poses),
     ];
     let err = fails(&args);
     assert!(err.contains("--force"), "{err}");
@@ -437,8 +313,21 @@ fn estimate_replaces_an_existing_output_only_with_force() {
 
 #[test]
 fn estimate_to_a_full_device() {
+    let err = fails(&strs(&estimate_args(&["-o", "/dev/full"])));
+    assert!(err.contains("No space left on device"), "{err}");
+}
+
+/// `sheave diagnose` of the IRMA4U log, then `extra`.
+fn diagnose_args(extra: &[&str]) -> Vec<String> {
+    let mut v = words(&["diagnose", "--robot", &robot(), "--data", dataset()]);
+    v.extend(words(extra));
+    v
+}
+
+/// `sheave estimate` of the IRMA4U log with constant error models, then `extra`.
+fn estimate_args(extra: &[&str]) -> Vec<String> {
     let (r, m) = (robot(), repo("models/irma4u-constant.toml"));
-    let err = fails(&[
+    let mut v = words(&[
         "estimate",
         "--robot",
         &r,
@@ -446,10 +335,9 @@ fn estimate_to_a_full_device() {
         &m,
         "--data",
         dataset(),
-        "-o",
-        "/dev/full",
     ]);
-    assert!(err.contains("No space left on device"), "{err}");
+    v.extend(words(extra));
+    v
 }
 
 fn simulate_args<'a>(o: &'a str, extra: &[&'a str]) -> Vec<String> {
@@ -473,14 +361,10 @@ fn simulate_args<'a>(o: &'a str, extra: &[&'a str]) -> Vec<String> {
     v
 }
 
-fn strs(v: &[String]) -> Vec<&str> {
-    v.iter().map(String::as_str).collect()
-}
-
 #[test]
 fn simulate_truth_on_a_full_device_writes_no_dataset() {
-    let d = tmpdir("sim-truth-full");
-    let o = s(&d.join("x.csv"));
+    let d = fresh_dir("sim-truth-full");
+    let o = arg(&d.join("x.csv"));
     let args = simulate_args(&o, &["--truth", "/dev/full"]);
     let err = fails(&strs(&args));
     assert!(err.contains("/dev/full"), "{err}");
@@ -489,35 +373,37 @@ fn simulate_truth_on_a_full_device_writes_no_dataset() {
 
 #[test]
 fn simulate_refuses_one_path_for_dataset_and_truth_and_inputs() {
-    let d = tmpdir("sim-same");
-    let o = s(&d.join("x.csv"));
+    let d = fresh_dir("sim-same");
+    let o = arg(&d.join("x.csv"));
     let dot = format!("{}/./x.csv", d.display());
-    let err = fails(&strs(&simulate_args(&o, &["--truth", &dot])));
-    assert!(err.contains("two outputs"), "{err}");
     let sc = repo("models/scenarios/irma4u-noise.toml");
-    let err = fails(&strs(&simulate_args(&sc, &["--force"])));
-    assert!(err.contains("also an input"), "{err}");
-    let err = fails(&strs(&simulate_args(&o, &["--truth", &robot(), "--force"])));
-    assert!(err.contains("also an input"), "{err}");
+    refused_with(&[
+        (simulate_args(&o, &["--truth", &dot]), "two outputs"),
+        (simulate_args(&sc, &["--force"]), "also an input"),
+        (
+            simulate_args(&o, &["--truth", &robot(), "--force"]),
+            "also an input",
+        ),
+    ]);
     assert!(listing(&d).is_empty());
 }
 
 #[test]
 fn simulate_replaces_an_existing_dataset_only_with_force() {
-    let d = tmpdir("sim-force");
+    let d = fresh_dir("sim-force");
     let o = d.join("x.csv");
     std::fs::write(&o, "keep me\n").unwrap();
-    let err = fails(&strs(&simulate_args(&s(&o), &[])));
+    let err = fails(&strs(&simulate_args(&arg(&o), &[])));
     assert!(err.contains("--force"), "{err}");
     assert_eq!(std::fs::read_to_string(&o).unwrap(), "keep me\n");
-    ok(&strs(&simulate_args(&s(&o), &["--force"])));
+    ok(&strs(&simulate_args(&arg(&o), &["--force"])));
     assert!(std::fs::read_to_string(&o).unwrap().starts_with('t'));
     assert_eq!(listing(&d), ["x.csv"]);
 }
 
 #[test]
 fn fit_errors_replaces_model_files_only_with_force() {
-    let d = tmpdir("fit-force");
+    let d = fresh_dir("fit-force");
     let r = robot();
     let out = d.join("models");
     std::fs::create_dir(&out).unwrap();
@@ -529,7 +415,7 @@ fn fit_errors_replaces_model_files_only_with_force() {
         "--data",
         dataset(),
         "-o",
-        &s(&out),
+        &arg(&out),
         "--plots",
     ];
     let err = fails(&args);
@@ -552,7 +438,7 @@ fn fit_errors_replaces_model_files_only_with_force() {
 
 #[test]
 fn fit_errors_never_writes_into_an_input_or_a_file() {
-    let d = tmpdir("fit-input");
+    let d = fresh_dir("fit-input");
     let r = robot();
     let file = d.join("plain");
     std::fs::write(&file, "x").unwrap();
@@ -563,7 +449,7 @@ fn fit_errors_never_writes_into_an_input_or_a_file() {
         "--data",
         dataset(),
         "-o",
-        &s(&file),
+        &arg(&file),
     ]);
     assert!(err.contains("not a directory"), "{err}");
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");

@@ -2,68 +2,20 @@
 //! memory would be unbounded, on effect magnitudes that would write NaN, and on the
 //! summary and messages it prints (docs/simulator.md, "Physical sanity" and "Limits").
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+mod common;
+use common::*;
 
-fn repo(p: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p)
-}
+use std::path::{Path, PathBuf};
+use std::time::Duration;
 
 fn dir() -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sheave-simulate-sanity-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
+    tmpdir("files")
 }
 
-fn tmp(name: &str, text: &str) -> PathBuf {
-    let p = dir().join(name);
-    std::fs::write(&p, text).unwrap();
-    p
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// Runs `sheave args...`; a run still going after `limit` is killed and reported as a
-/// hang (this detects endless loops, it does not time anything).
-fn run(args: &[&str], limit: Duration) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_sheave"))
-        .args(args)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    loop {
-        if child.try_wait().unwrap().is_some() {
-            return child.wait_with_output().unwrap();
-        }
-        if start.elapsed() > limit {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("sheave {args:?} still running after {limit:?}: a hang");
-        }
-        std::thread::sleep(Duration::from_millis(50));
-    }
-}
-
-/// Asserts exit 2 with one error line and nothing on stdout; returns the line.
+/// Asserts exit 2 with one error line and nothing on stdout; returns the line. A run
+/// still going after 300 s is reported as a hang.
 fn fails(args: &[&str]) -> String {
-    let out = run(args, Duration::from_secs(300));
-    let err = String::from_utf8_lossy(&out.stderr).to_string();
-    assert_eq!(out.status.code(), Some(2), "args {args:?}: stderr {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    let lines: Vec<&str> = err.lines().collect();
-    assert_eq!(lines.len(), 1, "one line expected, got: {err}");
-    assert!(lines[0].starts_with("error: "), "{err}");
-    assert!(
-        String::from_utf8_lossy(&out.stdout).is_empty(),
-        "no output on error: {}",
-        String::from_utf8_lossy(&out.stdout)
-    );
-    lines[0].to_string()
+    refused(&run_within(args, Duration::from_secs(300)), args)
 }
 
 const IRMA: &str = "robots/irma4u.toml";
@@ -106,7 +58,7 @@ fn flipped_platform_is_refused_unless_allowed() {
         ),
     );
     let out = dir().join("flipped.csv");
-    let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &out);
+    let e = sim_fails(&repo_path(IRMA), &sc, &repo_path(CSV5), &out);
     assert!(e.contains("5 off branch (first: sample 1, t = 0 s"), "{e}");
     assert!(e.contains("roll 3.14"), "{e}");
     assert!(
@@ -114,9 +66,9 @@ fn flipped_platform_is_refused_unless_allowed() {
         "{e}"
     );
 
-    let mut a = sim_args(&repo(IRMA), &sc, &repo(CSV5), &out);
+    let mut a = sim_args(&repo_path(IRMA), &sc, &repo_path(CSV5), &out);
     a.push("--allow-unphysical".into());
-    let o = run(
+    let o = run_within(
         &a.iter().map(String::as_str).collect::<Vec<_>>(),
         Duration::from_secs(300),
     );
@@ -140,7 +92,12 @@ fn slack_cables_are_counted_and_refused() {
         "yaw-scan.toml",
         "type = \"scan\"\nspeed = 0.01\nsample_period = 0.1\nsamples = 400\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.0, 0.0, 0.6, 0, 0, 0.0135]]\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &tr, &dir().join("slack.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &tr,
+        &dir().join("slack.csv"),
+    );
     assert!(e.contains(" slack (first: sample "), "{e}");
     assert!(e.contains("< tension_min 5 N"), "{e}");
     assert!(!e.contains("sanity: 0 slack"), "{e}");
@@ -154,7 +111,12 @@ fn tensions_above_tension_max_are_refused() {
             "name = \"heavy\"\n{ELASTIC}[[effect]]\ntype = \"payload\"\nmass = 150.0\ncenter_of_gravity = [0.0, 0.0, 0.0]\n"
         ),
     );
-    let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &dir().join("heavy.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &sc,
+        &repo_path(CSV5),
+        &dir().join("heavy.csv"),
+    );
     assert!(e.contains("5 overloaded (first: sample 1"), "{e}");
     assert!(e.contains("> tension_max 500 N"), "{e}");
 }
@@ -169,7 +131,12 @@ fn drift_from_the_command_is_refused() {
             "name = \"long\"\n{ELASTIC}[[effect]]\ntype = \"homing_offset\"\nin_drive = true\noffsets = [-0.2, -0.2, -0.2, -0.2]\n"
         ),
     );
-    let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &dir().join("drift.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &sc,
+        &repo_path(CSV5),
+        &dir().join("drift.csv"),
+    );
     assert!(e.contains("5 drifted (first: sample 1"), "{e}");
     assert!(e.contains("m and "), "{e}");
 }
@@ -178,9 +145,14 @@ fn drift_from_the_command_is_refused() {
 fn a_clean_run_prints_its_summary_and_what_it_wrote() {
     let out = dir().join("clean.csv");
     let truth = dir().join("clean-truth.toml");
-    let mut a = sim_args(&repo(IRMA), &repo(NOMINAL), &repo(CSV5), &out);
+    let mut a = sim_args(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &repo_path(CSV5),
+        &out,
+    );
     a.extend(["--truth".into(), s(&truth).to_string()]);
-    let o = run(
+    let o = run_within(
         &a.iter().map(String::as_str).collect::<Vec<_>>(),
         Duration::from_secs(300),
     );
@@ -210,7 +182,12 @@ fn scan_expansions_that_would_never_end_are_refused() {
         "same-waypoints.toml",
         "speed = 0.01\nsamples = 10\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.0, 0.0, 0.6, 0, 0, 0]]\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &same, &dir().join("same.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &same,
+        &dir().join("same.csv"),
+    );
     assert!(
         e.contains("same-waypoints.toml: ") && e.contains("coincide"),
         "{e}"
@@ -220,14 +197,24 @@ fn scan_expansions_that_would_never_end_are_refused() {
         "fast.toml",
         "speed = 1e300\nsamples = 10\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.01, 0.0, 0.6, 0, 0, 0]]\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &fast, &dir().join("fast.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &fast,
+        &dir().join("fast.csv"),
+    );
     assert!(e.contains("more than the whole path"), "{e}");
 
     let fine = scan(
         "fine-balance.toml",
         "speed = 0.01\nsamples = 10\n[raster]\nx = [-0.75, 0.75]\ny = [-0.75, 0.75]\nz = [0.6]\nlines = 15\nbalance_yaw = true\nbalance_step = 1e-7\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &fine, &dir().join("fine.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &fine,
+        &dir().join("fine.csv"),
+    );
     assert!(
         e.contains("balanced-yaw points") && e.contains("limit of 20000"),
         "{e}"
@@ -240,15 +227,15 @@ fn scan_expansions_that_would_never_end_are_refused() {
 
 #[test]
 fn huge_magnitudes_in_the_robot_do_not_hang_the_statics() {
-    let text = std::fs::read_to_string(repo(IRMA)).unwrap();
+    let text = std::fs::read_to_string(repo_path(IRMA)).unwrap();
     let robot = tmp(
         "huge-radius.toml",
         &text.replacen("r = 0.030 }", "r = 1e308 }", 1),
     );
     let e = sim_fails(
         &robot,
-        &repo(NOMINAL),
-        &repo(CSV5),
+        &repo_path(NOMINAL),
+        &repo_path(CSV5),
         &dir().join("radius.csv"),
     );
     assert!(e.contains("huge-radius.toml"), "{e}");
@@ -257,7 +244,12 @@ fn huge_magnitudes_in_the_robot_do_not_hang_the_statics() {
         "huge-mass.toml",
         &text.replacen("mass = 12.992", "mass = 1e308", 1),
     );
-    let e = sim_fails(&heavy, &repo(NOMINAL), &repo(CSV5), &dir().join("mass.csv"));
+    let e = sim_fails(
+        &heavy,
+        &repo_path(NOMINAL),
+        &repo_path(CSV5),
+        &dir().join("mass.csv"),
+    );
     assert!(e.contains("huge-mass.toml"), "{e}");
     assert!(
         !e.contains("keep the commanded poses inside the frame"),
@@ -271,7 +263,12 @@ fn runs_that_would_not_fit_in_memory_are_refused_with_the_figure() {
         "many.toml",
         "speed = 0.01\nsamples = 100000000\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.01, 0.0, 0.6, 0, 0, 0]]\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &many, &dir().join("many.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &many,
+        &dir().join("many.csv"),
+    );
     assert!(
         e.contains("GB for 100000000 samples") && e.contains("the limit is"),
         "{e}"
@@ -282,8 +279,8 @@ fn runs_that_would_not_fit_in_memory_are_refused_with_the_figure() {
         "speed = 0.01\nsamples = 10\n[raster]\nx = [-0.1, 0.1]\ny = [-0.1, 0.1]\nz = [0.6]\nlines = 1000000000\n",
     );
     let e = sim_fails(
-        &repo(IRMA),
-        &repo(NOMINAL),
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
         &lines,
         &dir().join("lines.csv"),
     );
@@ -293,7 +290,12 @@ fn runs_that_would_not_fit_in_memory_are_refused_with_the_figure() {
         "dev-zero.toml",
         "type = \"csv\"\nfile = \"/dev/zero\"\nsample_period = 0.1\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &zero, &dir().join("zero.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &zero,
+        &dir().join("zero.csv"),
+    );
     assert!(
         e.contains("/dev/zero: ") && e.contains("not a regular file"),
         "{e}"
@@ -334,7 +336,12 @@ fn absurd_effect_magnitudes_are_refused_with_the_plausible_range() {
     ];
     for (name, body) in cases {
         let sc = effect(name, &body);
-        let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &dir().join("absurd.csv"));
+        let e = sim_fails(
+            &repo_path(IRMA),
+            &sc,
+            &repo_path(CSV5),
+            &dir().join("absurd.csv"),
+        );
         assert!(e.contains(&format!("{name}:2:1: effect `")), "{e}");
         assert!(e.contains("plausible range"), "{e}");
         assert!(
@@ -350,7 +357,12 @@ fn empty_runs_and_nan_grids_are_errors() {
         "zero-samples.toml",
         "speed = 0.01\nsamples = 0\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.01, 0.0, 0.6, 0, 0, 0]]\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &zero, &dir().join("z.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &zero,
+        &dir().join("z.csv"),
+    );
     assert!(e.contains("`samples` = 0"), "{e}");
 
     tmp("header-only.csv", "t,x,y,z,roll,pitch,yaw\n");
@@ -358,7 +370,12 @@ fn empty_runs_and_nan_grids_are_errors() {
         "header-only.toml",
         "type = \"csv\"\nfile = \"header-only.csv\"\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &header, &dir().join("h.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &header,
+        &dir().join("h.csv"),
+    );
     assert!(
         e.contains("header-only.csv: ") && e.contains("no pose row"),
         "{e}"
@@ -369,8 +386,8 @@ fn empty_runs_and_nan_grids_are_errors() {
         "type = \"grid\"\nx = [0.0]\ny = [0.0]\nz = 0.0\norientation = [nan, 0.0, 0.0]\nsettle = 1.0\nrecord = 1.0\nsample_period = 0.1\n",
     );
     let e = sim_fails(
-        &repo("robots/ipanema3.toml"),
-        &repo(NOMINAL),
+        &repo_path("robots/ipanema3.toml"),
+        &repo_path(NOMINAL),
         &grid,
         &dir().join("g.csv"),
     );
@@ -386,7 +403,12 @@ fn errors_name_their_file_and_never_a_fake_position() {
         "unknown-key.toml",
         "speed = 0.01\nsamples = 10\nwaypoints = [[0.0, 0.0, 0.6, 0, 0, 0], [0.01, 0.0, 0.6, 0, 0, 0]]\nbogus = 1\n",
     );
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &tr, &dir().join("u.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &tr,
+        &dir().join("u.csv"),
+    );
     assert!(
         e.contains("unknown-key.toml:6:1: unknown field `bogus`"),
         "{e}"
@@ -394,7 +416,12 @@ fn errors_name_their_file_and_never_a_fake_position() {
     assert!(!e.contains(":0:0"), "{e}");
 
     let missing = tmp("missing-key.toml", "type = \"scan\"\nspeed = 0.01\n");
-    let e = sim_fails(&repo(IRMA), &repo(NOMINAL), &missing, &dir().join("m.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &repo_path(NOMINAL),
+        &missing,
+        &dir().join("m.csv"),
+    );
     assert!(
         e.contains("missing-key.toml: ") && !e.contains(":0:0"),
         "{e}"
@@ -402,7 +429,7 @@ fn errors_name_their_file_and_never_a_fake_position() {
     assert!(e.contains("fix: add the key"), "{e}");
 
     // A home outside the static workspace: the hint is about `home`, not the commands.
-    let text = std::fs::read_to_string(repo(IRMA)).unwrap();
+    let text = std::fs::read_to_string(repo_path(IRMA)).unwrap();
     let robot = tmp(
         "yawed-home.toml",
         &text.replacen(
@@ -411,7 +438,12 @@ fn errors_name_their_file_and_never_a_fake_position() {
             1,
         ),
     );
-    let e = sim_fails(&robot, &repo(NOMINAL), &repo(CSV5), &dir().join("home.csv"));
+    let e = sim_fails(
+        &robot,
+        &repo_path(NOMINAL),
+        &repo_path(CSV5),
+        &dir().join("home.csv"),
+    );
     assert!(e.contains("yawed-home.toml: homing of `irma4u`"), "{e}");
     assert!(
         e.contains("choose a `home` inside the static workspace"),
@@ -423,6 +455,44 @@ fn errors_name_their_file_and_never_a_fake_position() {
         "bad-homing.toml",
         "name = \"x\"\n[homing]\ntension_target = -1.0\n",
     );
-    let e = sim_fails(&repo(IRMA), &sc, &repo(CSV5), &dir().join("b.csv"));
+    let e = sim_fails(
+        &repo_path(IRMA),
+        &sc,
+        &repo_path(CSV5),
+        &dir().join("b.csv"),
+    );
     assert!(e.contains("bad-homing.toml (scenario `x`): "), "{e}");
+}
+
+/// A scenario in the envelopes' former spelling (`model`, a constant's `value`) is
+/// refused at its file and line with the key to write (docs/simulator.md, section 3).
+#[test]
+fn envelopes_in_the_old_spelling_name_the_key_to_write() {
+    for (file, new, old, needle) in [
+        (
+            "irma4u-tension-noise.toml",
+            "{ type = \"linear\"",
+            "{ model = \"linear\"",
+            "the key `model` is now `type`: write `type = \"linear\"`",
+        ),
+        (
+            "irma4u-noise.toml",
+            "{ type = \"constant\", std = ",
+            "{ type = \"constant\", value = ",
+            "the key `value` is now `std`",
+        ),
+    ] {
+        let text = std::fs::read_to_string(repo_path(&format!("models/scenarios/{file}"))).unwrap();
+        let spelled = text.replacen(new, old, 1);
+        assert_ne!(spelled, text, "{file} holds {new}");
+        let sc = tmp(&format!("old-{file}"), &spelled);
+        let e = sim_fails(
+            &repo_path(IRMA),
+            &sc,
+            &repo_path(CSV5),
+            &dir().join("old.csv"),
+        );
+        assert!(e.contains(needle), "{e}");
+        assert!(e.contains(&format!("old-{file}:")), "located: {e}");
+    }
 }

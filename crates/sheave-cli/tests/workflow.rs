@@ -1,42 +1,17 @@
 //! End-to-end runs of the CLI on the shipped files: simulate -> fit-errors ->
 //! estimate with the fitted models, and a short `reproduce tension-aware --json`.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
+use common::*;
 
-fn repo(p: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("../..")
-        .join(p)
-        .display()
-        .to_string()
-}
-
-fn tmpdir(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("sheave-workflow-{}-{name}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-fn sheave(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_sheave"))
-        .args(args)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "sheave {args:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout).unwrap()
-}
+use std::path::Path;
 
 #[test]
 fn simulate_fit_and_estimate() {
     let d = tmpdir("fit");
     let data = d.join("scan.csv").display().to_string();
     let truth = d.join("truth.toml").display().to_string();
-    sheave(&[
+    ok(&[
         "simulate",
         "--robot",
         &repo("robots/irma4u.toml"),
@@ -62,7 +37,7 @@ fn simulate_fit_and_estimate() {
     );
 
     let fitted = d.join("fitted").display().to_string();
-    let out = sheave(&[
+    let out = ok(&[
         "fit-errors",
         "--robot",
         &repo("robots/irma4u.toml"),
@@ -92,7 +67,7 @@ fn simulate_fit_and_estimate() {
             .join(format!("{kind}.toml"))
             .display()
             .to_string();
-        let json = sheave(&[
+        let json = ok(&[
             "estimate",
             "--robot",
             &repo("robots/irma4u.toml"),
@@ -122,7 +97,7 @@ fn simulate_fit_and_estimate() {
 
 #[test]
 fn reproduce_tension_aware_shows_the_paper_pattern() {
-    let json = sheave(&["reproduce", "tension-aware", "--samples", "12000", "--json"]);
+    let json = ok(&["reproduce", "tension-aware", "--samples", "12000", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     let get = |m: &str, k: &str| {
         v[m][k]
@@ -159,7 +134,7 @@ fn reproduce_tension_aware_shows_the_paper_pattern() {
 
 #[test]
 fn reproduce_dclm_json_has_the_documented_keys() {
-    let json = sheave(&["reproduce", "dclm", "--json"]);
+    let json = ok(&["reproduce", "dclm", "--json"]);
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
     for run in ["ik", "dclm", "ik_payload", "dclm_payload"] {
         for k in [
