@@ -1,6 +1,6 @@
 //! Tension-dependent error envelopes `e(tau)` (the tension-aware paper, Eqs. 9-10, and
 //! the polynomial form its conclusion proposes), in SI units: a
-//! [`TensionLaw`](sheave_model::TensionLaw), written in a scenario with the keys of the
+//! [`TensionLaw`], written in a scenario with the keys of the
 //! error models (docs/error-models.md, "Error models"), clamped at 0.
 
 use serde::{Deserialize, Serialize};
