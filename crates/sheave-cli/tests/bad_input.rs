@@ -197,51 +197,32 @@ fn slack_cable_under_inverse_model_is_estimated_not_refused() {
 #[test]
 fn unknown_channel_and_error_model_types() {
     let m = std::fs::read_to_string(repo_path("models/irma4u-constant.toml")).unwrap();
-    let p = tmp(
-        "bad-channel.toml",
-        &m.replacen("type = \"swivel_angle\"", "type = \"swivel\"", 1),
-    );
-    let e = fails(&[
-        "estimate",
-        "--robot",
-        s(&repo_path("robots/irma4u.toml")),
-        "--errors",
-        s(&p),
-        "--data",
-        s(&dataset(HEAD, ROW)),
-    ]);
-    assert!(
-        e.contains("unknown variant `swivel`") && e.contains("channel[5].measure"),
-        "{e}"
-    );
-    let p = tmp(
-        "bad-model.toml",
-        &m.replacen("type = \"constant\"", "type = \"gaussian\"", 1),
-    );
-    let e = fails(&[
-        "estimate",
-        "--robot",
-        s(&repo_path("robots/irma4u.toml")),
-        "--errors",
-        s(&p),
-        "--data",
-        s(&dataset(HEAD, ROW)),
-    ]);
-    assert!(
-        e.contains("unknown variant `gaussian`") && e.contains("channel[1].error"),
-        "{e}"
-    );
-    let p = tmp("bad-cable.toml", &m.replacen("cable = 4", "cable = 9", 1));
-    let e = fails(&[
-        "estimate",
-        "--robot",
-        s(&repo_path("robots/irma4u.toml")),
-        "--errors",
-        s(&p),
-        "--data",
-        s(&dataset(HEAD, ROW)),
-    ]);
-    assert!(e.contains("cable 9") && e.contains("cables 1 to 4"), "{e}");
+    // (file, the edit of the shipped model file, what the error line must name)
+    let cases: [(&str, (&str, &str), &[&str]); 3] = [
+        (
+            "bad-channel.toml",
+            ("type = \"swivel_angle\"", "type = \"swivel\""),
+            &["unknown variant `swivel`", "channel[5].measure"],
+        ),
+        (
+            "bad-model.toml",
+            ("type = \"constant\"", "type = \"gaussian\""),
+            &["unknown variant `gaussian`", "channel[1].error"],
+        ),
+        (
+            "bad-cable.toml",
+            ("cable = 4", "cable = 9"),
+            &["cable 9", "cables 1 to 4"],
+        ),
+    ];
+    for (name, (from, to), needles) in cases {
+        let p = tmp(name, &m.replacen(from, to, 1));
+        // `estimate` reads a path from the repository root; an absolute one as given.
+        let e = estimate(s(&p), &dataset(HEAD, ROW));
+        for n in needles {
+            assert!(e.contains(n), "{name}: {e}");
+        }
+    }
 }
 
 #[test]

@@ -156,5 +156,5 @@ pub mod prelude {
         Termination,
     };
     #[doc(no_inline)]
-    pub use sheave_model::{Pose, PoseVector, Robot, RobotClass, wrap_angle};
+    pub use sheave_model::{Pose, PoseVector, Robot, RobotClass, TensionLaw, wrap_angle};
 }
