@@ -171,7 +171,8 @@ fn envelope_within(
     unit: &str,
 ) -> Result<(), Error> {
     for (k, (e, c)) in envelopes.iter().zip(robot.cables()).enumerate() {
-        e.validate().map_err(|m| bad(m, PARAMS_HINT))?;
+        e.validate()
+            .map_err(|err| bad(format!("`{key}[{k}]`: {}", err.message), err.hint))?;
         for j in 0..=100 {
             let tau = c.tension_max * j as f64 / 100.0;
             let v = e.eval(tau);
