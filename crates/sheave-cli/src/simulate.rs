@@ -79,7 +79,11 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     let out = &args.output;
-    let (Some(first), Some(last)) = (ds.rows.first(), ds.rows.last()) else {
+    let t = ds.signal(sheave_model::Signal::Time).expect("a dataset has `t`");
+    let (Some(first), Some(last)) = (
+        (!ds.is_empty()).then(|| ds.value(0, t)),
+        ds.len().checked_sub(1).map(|r| ds.value(r, t)),
+    ) else {
         return Err(format!(
             "{label}: the trajectory recorded no sample, so the dataset would be empty; fix: give a trajectory with at least one recorded sample"
         ));
@@ -87,10 +91,10 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
     let sanity = sim.sanity();
     let summary = format!(
         "simulated {} samples over {:.3} s (t = {:.3} .. {:.3} s); {}",
-        ds.rows.len(),
-        last.t - first.t,
-        first.t,
-        last.t,
+        ds.len(),
+        last - first,
+        first,
+        last,
         sanity.summary()
     );
     if !sanity.is_clean() {
@@ -106,13 +110,6 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
         );
     }
     outln!("{summary}");
-    if let Some((row, col, v)) = ds.first_non_finite() {
-        return Err(format!(
-            "{}: row {row} (line {}), column `{col}`: the simulated value {v} is not finite, so the dataset was not written; fix: keep the scenario's effect magnitudes within the plausible ranges of docs/effects.md",
-            out.display(),
-            row + 1
-        ));
-    }
     outputs.stage_with(out, |w| ds.write_csv(w))?;
     if let Some(tp) = &args.truth {
         let truth = Truth {
@@ -120,7 +117,7 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
             scenario: scenario.name.clone(),
             trajectory: label.clone(),
             seed: args.seed,
-            samples: ds.rows.len(),
+            samples: ds.len(),
             homing: sim.homing().clone(),
             effect: &scenario.effects,
         };

@@ -253,8 +253,7 @@ fn simulate(rig: &Rig, effects: Effects, label: &str) -> (sheave_estimate::Datas
         unstretched_lengths: Some(h.unstretched_lengths.clone()),
         encoder_lengths: Some(h.encoder_lengths.clone()),
     };
-    let data = sheave_experiments::convert::to_estimate(&ds, label).unwrap();
-    (data, sc)
+    (ds, sc)
 }
 
 /// One estimation of a run: mean errors and, per sample, the estimate's error as a

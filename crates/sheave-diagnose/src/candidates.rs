@@ -5,7 +5,7 @@
 use crate::residuals::LoggedChannel;
 use crate::result::EffectRef;
 use sheave_estimate::effect_model::{Block, LATENCY_GROUPS, Layout};
-use sheave_model::{FrameAnchor, Robot};
+use sheave_model::{ChannelGroup, FrameAnchor, Robot, Signal};
 
 /// One candidate: an effect on some cables, as directions `D` in `theta` (each a
 /// sparse list of `(layout index, weight)`).
@@ -71,10 +71,14 @@ pub fn candidates(
 ) -> (Vec<Candidate>, Vec<String>) {
     let lay = Layout::new(robot.cable_count());
     let n = robot.cable_count();
-    let has = |p: &str| channels.iter().any(|c| c.name.starts_with(p));
-    let has_len = has("l_");
-    let has_sw = has("sigma_");
-    let has_laser = has("laser_");
+    let has = |group: ChannelGroup| {
+        channels
+            .iter()
+            .any(|c| Signal::parse(&c.name).and_then(|s| s.group()) == Some(group))
+    };
+    let has_len = has(ChannelGroup::Length);
+    let has_sw = has(ChannelGroup::Swivel);
+    let has_laser = has(ChannelGroup::Laser);
     let has_ahrs = channels.iter().any(|c| c.group == 4);
     let cable_ch = has_len || has_sw || has_laser;
     let mut out = Vec::new();

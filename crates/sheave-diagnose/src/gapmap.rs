@@ -5,7 +5,7 @@
 use crate::residuals::{LoggedChannel, Source};
 use crate::result::{ChannelGap, DriverMap};
 use nalgebra::Vector3;
-use sheave_model::{PoseFrame, PoseVector, Robot};
+use sheave_model::{PoseFrame, PoseVector, Robot, Signal};
 use std::collections::BTreeMap;
 
 /// Bins of the continuous drivers (quantiles).
@@ -27,7 +27,7 @@ pub fn drivers(src: &Source, channels: &[LoggedChannel]) -> Drivers {
     let n = src.rows.len();
     let mut names = Vec::new();
     let mut values = Vec::new();
-    let tau_cols: Vec<Option<usize>> = (1..=64).map(|i| d.column(&format!("tau_{i}"))).collect();
+    let tau_cols: Vec<Option<usize>> = (1..=64).map(|i| d.signal(Signal::Tension(i))).collect();
     if tau_cols.iter().any(|c| c.is_some()) {
         let mut v = vec![f64::NAN; n * m];
         for (i, &r) in src.rows.iter().enumerate() {
@@ -74,16 +74,16 @@ pub fn drivers(src: &Source, channels: &[LoggedChannel]) -> Drivers {
             .sum::<f64>()
             .sqrt()
     }));
-    if let Some(c) = d.column("payload") {
+    if let Some(c) = d.signal(Signal::Payload) {
         names.push("payload (kg)".into());
         values.push(per_row(&|r| d.value(r, c)));
     }
-    if let Some(c) = d.column("t") {
+    if let Some(c) = d.signal(Signal::Time) {
         names.push("time (s)".into());
         values.push(per_row(&|r| d.value(r, c)));
     }
-    if let Some(c) = d.column("segment") {
-        names.push("segment".into());
+    if let Some(c) = d.signal(Signal::Segment) {
+        names.push(Signal::Segment.column());
         values.push(per_row(&|r| d.value(r, c)));
     }
     Drivers { names, values }
@@ -291,10 +291,10 @@ pub fn wrench_residual(robot: &Robot, src: &Source) -> Option<[f64; 2]> {
     let cols: Option<Vec<usize>> = robot
         .cables()
         .iter()
-        .map(|c| d.column(&format!("tau_{}", c.index)))
+        .map(|c| d.signal(Signal::Tension(c.index)))
         .collect();
     let cols = cols?;
-    let pay = d.column("payload");
+    let pay = d.signal(Signal::Payload);
     let (mut sf, mut sm, mut n) = (0.0, 0.0, 0usize);
     for &r in &src.rows {
         let x = PoseVector::from_fn(|k, _| d.value(r, src.gt[k]));

@@ -28,7 +28,7 @@
 use serde::Serialize;
 use sheave_effects::effects::Elasticity;
 use sheave_estimate::Dataset;
-use sheave_model::{Pose, PoseVector, Robot};
+use sheave_model::{Pose, PoseVector, Robot, Signal};
 use sheave_sim::{Effect, Scenario, SimError, Simulator};
 
 /// Effect types dropped before a replay: they only add noise (or hysteresis of the
@@ -63,7 +63,7 @@ pub struct ReplayGap {
 /// `true` when the log has the six `cmd_*` columns and at least one row with a
 /// complete commanded pose (a free-swing log with locked winches has none).
 pub fn has_commands(data: &Dataset) -> bool {
-    data.pose_columns("cmd_")
+    data.pose_columns(Signal::Command)
         .is_some_and(|c| (0..data.len()).any(|r| c.iter().all(|&k| data.value(r, k).is_finite())))
 }
 
@@ -160,8 +160,8 @@ pub fn replay_gap_with_progress(
         return Ok(None);
     }
     let src = data.source();
-    let cmd_cols = data.pose_columns("cmd_").expect("checked by has_commands");
-    let Some(gt_cols) = data.pose_columns("gt_") else {
+    let cmd_cols = data.pose_columns(Signal::Command).expect("checked by has_commands");
+    let Some(gt_cols) = data.pose_columns(Signal::Truth) else {
         return Err(format!(
             "{src}: the replay needs the tracker's ground truth (`gt_x` ... `gt_yaw`) and the log has no complete set of these columns"
         ));
@@ -182,8 +182,8 @@ pub fn replay_gap_with_progress(
         ));
     }
     let n = robot.cable_count();
-    let tau_cols: Vec<Option<usize>> = (1..=n).map(|k| data.column(&format!("tau_{k}"))).collect();
-    let t_col = data.column("t").expect("a dataset always has `t`");
+    let tau_cols: Vec<Option<usize>> = (1..=n).map(|k| data.signal(Signal::Tension(k))).collect();
+    let t_col = data.signal(Signal::Time).expect("a dataset always has `t`");
 
     let (scen, _) = replay_scenario(robot, scenario)?;
     let mut sim = Simulator::new(robot, &scen, 0)
@@ -326,15 +326,7 @@ mod tests {
         let steps = traj.steps(r, Some(samples)).unwrap();
         let s = Scenario::from_effects("truth", effects);
         let mut sim = Simulator::new(r, &s, 3).unwrap();
-        let ds = sim.run(&steps, "scan", &mut |_, _| {}).unwrap();
-        let data = ds
-            .rows
-            .iter()
-            .flat_map(|s| ds.values(s))
-            .map(|v| v.unwrap_or(f64::NAN))
-            .collect();
-        let columns: Vec<&str> = ds.columns.iter().map(String::as_str).collect();
-        Dataset::from_columns("scan.csv", &columns, data).unwrap()
+        sim.run(&steps, "scan.csv", &mut |_, _| {}).unwrap()
     }
 
     #[test]

@@ -70,7 +70,10 @@ fn write_atomic(path: &Path, text: &str) -> Result<(), String> {
 
 /// Residual unit of a channel: lengths (`l_*`, `laser_*`) in m, the rest in rad.
 fn unit(channel: &str) -> &'static str {
-    let length = channel.starts_with("l_") || channel.starts_with("laser_");
+    let length = matches!(
+        sheave_model::Signal::parse(channel),
+        Some(sheave_model::Signal::Length(_) | sheave_model::Signal::Laser(_))
+    );
     if length { "m" } else { "rad" }
 }
 

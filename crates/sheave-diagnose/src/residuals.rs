@@ -7,7 +7,7 @@ use rayon::prelude::*;
 use sheave_estimate::channel::Builtin;
 use sheave_estimate::effect_model::{Block, DenseTheta, Prepared, RowEffects};
 use sheave_estimate::{Dataset, EffectModel, EvalContext};
-use sheave_model::{PoseVector, Robot, wrap_angle};
+use sheave_model::{PoseVector, Robot, Signal, wrap_angle};
 
 /// One logged channel the diagnosis checks.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,7 +46,7 @@ pub fn logged_channels(robot: &Robot, data: &Dataset) -> (Vec<LoggedChannel>, Ve
         let i = c.index;
         if c.sensors.encoder.is_some() {
             push(
-                format!("l_{i}"),
+                Signal::Length(i).column(),
                 Builtin::CableLength(i),
                 Some(i),
                 false,
@@ -56,7 +56,7 @@ pub fn logged_channels(robot: &Robot, data: &Dataset) -> (Vec<LoggedChannel>, Ve
         }
         if c.sensors.swivel_encoder.is_some() {
             push(
-                format!("sigma_{i}"),
+                Signal::Swivel(i).column(),
                 Builtin::SwivelAngle(i),
                 Some(i),
                 true,
@@ -66,7 +66,7 @@ pub fn logged_channels(robot: &Robot, data: &Dataset) -> (Vec<LoggedChannel>, Ve
         }
         if let Some(l) = &c.sensors.laser {
             push(
-                format!("laser_{i}"),
+                Signal::Laser(i).column(),
                 Builtin::Laser(i, l.offset),
                 Some(i),
                 false,
@@ -76,8 +76,8 @@ pub fn logged_channels(robot: &Robot, data: &Dataset) -> (Vec<LoggedChannel>, Ve
         }
     }
     if robot.ahrs().is_some() {
-        for (k, n) in ["roll", "pitch", "yaw"].iter().enumerate() {
-            push(n.to_string(), Builtin::Ahrs(k), None, true, 4, &mut out);
+        for (k, s) in Signal::AHRS.iter().enumerate() {
+            push(s.column(), Builtin::Ahrs(k), None, true, 4, &mut out);
         }
     }
     (out, missing)
@@ -108,10 +108,11 @@ fn column_slope(data: &Dataset, col: usize, angle: bool) -> Vec<f64> {
 impl Source {
     /// Wraps `data`; fails when it has no complete `gt_*` pose.
     pub fn new(data: Dataset, channels: &[LoggedChannel]) -> Result<Source, String> {
-        let Some(gt) = data.pose_columns("gt_") else {
-            let have: Vec<&str> = ["gt_x", "gt_y", "gt_z", "gt_roll", "gt_pitch", "gt_yaw"]
-                .into_iter()
-                .filter(|c| data.column(c).is_some())
+        let Some(gt) = data.pose_columns(Signal::Truth) else {
+            let have: Vec<String> = (0..6)
+                .map(Signal::Truth)
+                .filter(|&s| data.signal(s).is_some())
+                .map(|s| s.column())
                 .collect();
             return Err(format!(
                 "{}: the log has no complete ground-truth pose (columns gt_x, gt_y, gt_z, gt_roll, gt_pitch, gt_yaw; present: {}); fix: the diagnosis compares every sensor with its prediction at the tracker's pose, so it needs the tracker columns (docs/datasets.md)",
@@ -217,7 +218,7 @@ pub fn floors(
     prior: &[Option<f64>],
 ) -> Vec<f64> {
     let m = channels.len();
-    let seg_col = src.data.column("segment");
+    let seg_col = src.data.signal(Signal::Segment);
     (0..m)
         .map(|c| {
             let mut d = Vec::new();

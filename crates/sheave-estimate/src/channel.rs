@@ -9,7 +9,7 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use sheave_model::{CableState, GeometryError, PoseFrame, PoseVector, Robot};
+use sheave_model::{CableState, GeometryError, PoseFrame, PoseVector, Robot, Signal};
 use std::fmt::Debug;
 
 /// How a residual is formed from prediction and measurement.
@@ -232,13 +232,13 @@ pub struct CableLength {
 #[typetag::serde(name = "cable_length")]
 impl Channel for CableLength {
     fn label(&self) -> String {
-        format!("l_{}", self.cable)
+        Signal::Length(self.cable).column()
     }
     fn measurement_column(&self) -> String {
         self.label()
     }
     fn aux_column(&self) -> Option<String> {
-        Some(format!("tau_{}", self.cable))
+        Some(Signal::Tension(self.cable).column())
     }
     fn check(&self, robot: &Robot) -> Result<(), String> {
         check_cable(robot, self.cable, "cable_length")?;
@@ -272,7 +272,7 @@ pub struct SwivelAngle {
 #[typetag::serde(name = "swivel_angle")]
 impl Channel for SwivelAngle {
     fn label(&self) -> String {
-        format!("sigma_{}", self.cable)
+        Signal::Swivel(self.cable).column()
     }
     fn residual_kind(&self) -> ResidualKind {
         ResidualKind::Angle
@@ -281,7 +281,7 @@ impl Channel for SwivelAngle {
         self.label()
     }
     fn aux_column(&self) -> Option<String> {
-        Some(format!("tau_{}", self.cable))
+        Some(Signal::Tension(self.cable).column())
     }
     fn check(&self, robot: &Robot) -> Result<(), String> {
         check_cable(robot, self.cable, "swivel_angle")?;
@@ -333,13 +333,13 @@ impl LaserLength {
 #[typetag::serde(name = "laser_length")]
 impl Channel for LaserLength {
     fn label(&self) -> String {
-        format!("laser_{}", self.cable)
+        Signal::Laser(self.cable).column()
     }
     fn measurement_column(&self) -> String {
         self.label()
     }
     fn aux_column(&self) -> Option<String> {
-        Some(format!("tau_{}", self.cable))
+        Some(Signal::Tension(self.cable).column())
     }
     fn check(&self, robot: &Robot) -> Result<(), String> {
         check_cable(robot, self.cable, "laser_length")?;
@@ -365,7 +365,7 @@ impl Channel for LaserLength {
 }
 
 macro_rules! ahrs_channel {
-    ($name:ident, $tag:literal, $col:literal, $axis:expr, $doc:literal) => {
+    ($name:ident, $tag:literal, $axis:expr, $doc:literal) => {
         #[doc = $doc]
         #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
         #[serde(deny_unknown_fields)]
@@ -374,13 +374,13 @@ macro_rules! ahrs_channel {
         #[typetag::serde(name = $tag)]
         impl Channel for $name {
             fn label(&self) -> String {
-                $col.into()
+                Signal::AHRS[$axis].column()
             }
             fn residual_kind(&self) -> ResidualKind {
                 ResidualKind::Angle
             }
             fn measurement_column(&self) -> String {
-                $col.into()
+                self.label()
             }
             fn check(&self, robot: &Robot) -> Result<(), String> {
                 if robot.ahrs().is_none() {
@@ -401,21 +401,18 @@ macro_rules! ahrs_channel {
 ahrs_channel!(
     AhrsRoll,
     "ahrs_roll",
-    "roll",
     0,
     "AHRS roll (column `roll`): the platform's roll angle."
 );
 ahrs_channel!(
     AhrsPitch,
     "ahrs_pitch",
-    "pitch",
     1,
     "AHRS pitch (column `pitch`): the platform's pitch angle."
 );
 ahrs_channel!(
     AhrsYaw,
     "ahrs_yaw",
-    "yaw",
     2,
     "AHRS yaw (column `yaw`): the platform's yaw angle."
 );

@@ -12,7 +12,7 @@ use crate::channel::{Channel, EvalContext};
 use crate::error_model::ErrorModel;
 use serde::Deserialize;
 use sheave_model::Error;
-use sheave_model::Robot;
+use sheave_model::{Robot, Signal};
 use sheave_model::description::{line_column, read_file, toml_error};
 use std::path::Path;
 use toml::Spanned;
@@ -114,6 +114,17 @@ struct SpecOut<'a> {
 }
 
 impl ChannelSet {
+    /// `true` when a channel of the set reads the dataset column `column` (its
+    /// measurement or its error model's auxiliary column): the columns beyond the
+    /// [`Signal`](sheave_model::Signal)s that a dataset for this set may hold
+    /// ([`Dataset::check_columns`](sheave_model::Dataset::check_columns)).
+    pub fn reads_column(&self, column: &str) -> bool {
+        self.specs.iter().any(|s| {
+            s.channel.measurement_column() == column
+                || s.channel.aux_column().as_deref() == Some(column)
+        })
+    }
+
     /// The set as the text of an error-model file (the format of `models/*.toml`, README "A short tour") for
     /// robot `robot`, serialised (never formatted by hand).
     pub fn to_toml(&self, robot: &str, description: &str) -> Result<String, String> {
@@ -218,13 +229,12 @@ impl ChannelSet {
         let (imin, _) = eig.eigenvalues.argmin();
         let v = eig.eigenvectors.column(imin);
         let weakest = (0..6).fold(0, |m, k| if v[k].abs() > v[m].abs() { k } else { m });
-        let names = ["x", "y", "z", "roll", "pitch", "yaw"];
         Err(format!(
             "the {} channel{} determine{} only {rank} of the pose's 6 coordinates at the home pose (least determined: {}), so every solve would be rank-deficient; add channels (cable lengths, swivel angles, AHRS angles) until the pose is determined (docs/error-models.md, \"Enough channels\")",
             self.specs.len(),
             if self.specs.len() == 1 { "" } else { "s" },
             if self.specs.len() == 1 { "s" } else { "" },
-            names[weakest]
+            sheave_model::COORDINATE_NAMES[weakest]
         ))
     }
 
@@ -337,7 +347,7 @@ fn check_range(s: &ChannelSpec, robot: &Robot, floor_given: bool) -> Result<(), 
         robot
             .cables()
             .iter()
-            .find(|c| format!("tau_{}", c.index) == a)
+            .find(|c| Signal::Tension(c.index).column() == a)
     }) else {
         return Ok(());
     };

@@ -4,16 +4,16 @@
 use crate::EvalError;
 use crate::channel::{Builtin, ResidualKind};
 use crate::channel_set::ChannelSet;
-use crate::dataset::{Dataset, DatasetError};
+use sheave_model::{Dataset, Error};
 use crate::effect_model::{EffectModel, NoTheta, Prepared, RowEffects};
 use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use sheave_model::{CableState, Pose, PoseVector, Robot, wrap_angle};
+use sheave_model::{CableState, Pose, PoseVector, Robot, Signal, wrap_angle};
 use std::time::Instant;
 
 pub use crate::quality::{Diagnostics, Implausible, SIGMA_LIMITS, Summary};
-use crate::quality::{POSE_NAMES, diagnostics_of};
+use crate::quality::diagnostics_of;
 
 /// Built-in or user channel, with its residual kind, resolved once per estimator.
 #[derive(Clone, Copy, Debug)]
@@ -317,7 +317,7 @@ impl<S: Solver> Estimator<S> {
         self.solver.solve(&mut p, x0)
     }
 
-    fn columns(&self, data: &Dataset) -> Result<Vec<Columns>, DatasetError> {
+    fn columns(&self, data: &Dataset) -> Result<Vec<Columns>, Error> {
         self.set
             .specs
             .iter()
@@ -348,7 +348,7 @@ impl<S: Solver> Estimator<S> {
         cols: &[Columns],
         ws: &mut Workspace,
         prepared: Option<&Prepared>,
-    ) -> Result<(u32, bool), DatasetError> {
+    ) -> Result<(u32, bool), Error> {
         let mut slack = 0;
         let mut impossible = false;
         let value = |col: usize| match prepared {
@@ -407,8 +407,8 @@ impl<S: Solver> Estimator<S> {
             InitialGuess::Pose(p) => p.to_vector(),
             InitialGuess::CommandOrHome => {
                 let mut x = self.robot.home().to_vector();
-                for (k, n) in POSE_NAMES.iter().enumerate() {
-                    if let Some(c) = data.column(&format!("cmd_{n}")) {
+                for k in 0..6 {
+                    if let Some(c) = data.signal(Signal::Command(k)) {
                         let v = data.value(row, c);
                         if v.is_finite() {
                             x[k] = v;
@@ -421,7 +421,7 @@ impl<S: Solver> Estimator<S> {
     }
 
     /// Estimates every sample of a dataset.
-    pub fn estimate(&self, data: &Dataset) -> Result<Vec<SampleEstimate>, DatasetError> {
+    pub fn estimate(&self, data: &Dataset) -> Result<Vec<SampleEstimate>, Error> {
         self.estimate_with_progress(data, &|_| {})
     }
 
@@ -430,7 +430,7 @@ impl<S: Solver> Estimator<S> {
         &self,
         data: &Dataset,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<Vec<SampleEstimate>, DatasetError> {
+    ) -> Result<Vec<SampleEstimate>, Error> {
         Ok(self.run(data, progress, false)?.0)
     }
 
@@ -443,7 +443,7 @@ impl<S: Solver> Estimator<S> {
         &self,
         data: &Dataset,
         progress: &(dyn Fn(u64) + Sync),
-    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError> {
+    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), Error> {
         self.run(data, progress, self.diagnostics)
     }
 
@@ -452,16 +452,16 @@ impl<S: Solver> Estimator<S> {
         data: &Dataset,
         progress: &(dyn Fn(u64) + Sync),
         keep_residuals: bool,
-    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError> {
+    ) -> Result<(Vec<SampleEstimate>, Vec<f64>), Error> {
         let cols = self.columns(data)?;
-        data.check_columns(&self.robot, &self.set)?;
+        data.check_columns(&self.robot, &|c| self.set.reads_column(c))?;
         let prepared = self.effects.as_ref().map(|m| m.prepare(data)).transpose()?;
         let prepared = prepared.as_ref();
         let uses_tensions = self.effects.as_ref().is_some_and(|m| m.uses_tensions());
-        let gt = data.pose_columns("gt_");
+        let gt = data.pose_columns(Signal::Truth);
         let segments = data.segments();
         let m = self.set.specs.len();
-        type Part = Result<(Vec<SampleEstimate>, Vec<f64>), DatasetError>;
+        type Part = Result<(Vec<SampleEstimate>, Vec<f64>), Error>;
         let parts: Vec<Part> = segments
             .par_iter()
             .map(|seg| {

@@ -12,7 +12,7 @@
 //! | `e_i` | [`error_model`] |
 //! | which channels, with which `e_i` | [`channel_set`] (`models/*.toml`) |
 //! | the minimisation | [`solver`] |
-//! | samples, warm starts | [`estimator`], [`dataset`] |
+//! | samples, warm starts | [`estimator`], [`dataset`] (from `sheave-model`) |
 //! | plausibility, covariance diagnostics, run figures | [`quality`] |
 //! | checking a channel's analytic row | [`jacobian_check`] |
 
@@ -20,7 +20,6 @@
 
 pub mod channel;
 pub mod channel_set;
-pub mod dataset;
 pub mod effect_model;
 pub mod error_model;
 pub mod estimator;
@@ -30,7 +29,9 @@ pub mod solver;
 
 pub use channel::{Channel, EvalContext, EvalError, ResidualKind};
 pub use channel_set::{ChannelSet, ChannelSpec, PLAUSIBLE_ERROR};
-pub use dataset::{Dataset, DatasetError};
+/// The dataset, defined in `sheave-model` (shared with the simulator), re-exported for
+/// the estimator's users.
+pub use sheave_model::{Dataset, dataset};
 pub use effect_model::EffectModel;
 pub use error_model::{ErrorModel, ErrorModelError};
 pub use estimator::{

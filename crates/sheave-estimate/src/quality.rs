@@ -5,9 +5,6 @@
 use crate::estimator::SampleEstimate;
 use serde::Serialize;
 
-/// The pose coordinates' names, in pose-vector order.
-pub(crate) const POSE_NAMES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
-
 /// Why a solve that met a convergence criterion is still not a good estimate.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
@@ -158,7 +155,7 @@ impl Summary {
             if d.poorly_determined {
                 poor += 1;
                 *weakest
-                    .entry(POSE_NAMES[d.weakest].to_string())
+                    .entry(sheave_model::COORDINATE_NAMES[d.weakest].to_string())
                     .or_insert(0) += 1;
             }
         }

@@ -17,7 +17,6 @@
 //! Progress is drawn only on stderr and only when asked ([`progress::Progress`]).
 
 pub mod bench;
-pub mod convert;
 pub mod dclm;
 pub mod diagnosis;
 pub mod files;

@@ -15,7 +15,7 @@ use serde::Serialize;
 use serde_json::json;
 use sheave_estimate::{ChannelSet, Estimator, Summary};
 use sheave_identify::{ChannelModels, Options, Quantity, error_samples, identify, model_file};
-use sheave_model::Robot;
+use sheave_model::{Dataset, Robot, Signal};
 use sheave_sim::{Scenario, Simulator, TrajectorySource};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -50,7 +50,7 @@ pub struct Reproduction {
     /// Table 2: per model kind (`constant`, `linear`, `inverse`), its figures.
     pub results: Vec<(&'static str, Row)>,
     /// The simulated dataset (all configurations).
-    pub data: sheave_sim::Dataset,
+    pub data: Dataset,
     /// Training configurations (even segments).
     pub train: usize,
     /// Test configurations (odd segments).
@@ -157,20 +157,24 @@ pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, 
     let sim_seconds = t_sim.elapsed().as_secs_f64();
 
     // Split by segment parity.
-    let mut train = data.clone();
-    let mut test = data.clone();
-    train.rows.retain(|s| s.segment.rem_euclid(2) == 0);
-    test.rows.retain(|s| s.segment.rem_euclid(2) == 1);
-    if train.rows.len() < 100 || test.rows.is_empty() {
+    let seg = data
+        .signal(Signal::Segment)
+        .expect("the simulator writes `segment`");
+    let parity = |p: i64| -> Vec<usize> {
+        (0..data.len())
+            .filter(|&r| (data.value(r, seg) as i64).rem_euclid(2) == p)
+            .collect()
+    };
+    let train_ds = data.select(&parity(0), "simulated-train.csv");
+    let test_ds = data.select(&parity(1), "simulated-test.csv");
+    if train_ds.len() < 100 || test_ds.is_empty() {
         return Err(format!(
             "{}: {} training and {} test configurations after the segment split; simulate more samples (--samples)",
             a.trajectory,
-            train.rows.len(),
-            test.rows.len()
+            train_ds.len(),
+            test_ds.len()
         ));
     }
-    let train_ds = crate::convert::to_estimate(&train, "simulated-train.csv")?;
-    let test_ds = crate::convert::to_estimate(&test, "simulated-test.csv")?;
 
     // Identification on the training part.
     let opt = Options::default();
@@ -214,7 +218,7 @@ impl Reproduction {
         let mut s = text_report(
             &self.models,
             &self.results,
-            self.data.rows.len(),
+            self.data.len(),
             self.train,
             self.test,
             self.sim_seconds,

@@ -9,7 +9,8 @@ use sheave_estimate::channel::{
 };
 use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
 use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
-use sheave_estimate::{Dataset, DatasetError};
+use sheave_estimate::Dataset;
+use sheave_model::{Error, Location, Signal};
 use sheave_model::{PoseVector, Robot, wrap_angle};
 use std::sync::Arc;
 
@@ -89,7 +90,7 @@ pub struct ErrorSamples {
 pub fn dataset_channels(
     robot: &Robot,
     data: &Dataset,
-) -> Result<Vec<Box<dyn Channel>>, DatasetError> {
+) -> Result<Vec<Box<dyn Channel>>, Error> {
     let mut out: Vec<Box<dyn Channel>> = Vec::new();
     for c in robot.cables() {
         let cable = c.index;
@@ -119,14 +120,11 @@ pub fn dataset_channels(
     for ch in &out {
         if let Err(message) = ch.check(robot) {
             let col = ch.measurement_column();
-            return Err(DatasetError {
-                file: data.source().to_string(),
-                line: 1,
-                row: None,
-                column: Some(col),
+            return Err(Error::new(
+                Location::table(data.source(), 1, None, Some(col)),
                 message,
-                hint: "drop the column, or give the robot file what the channel needs (docs/robots.md)".into(),
-            });
+                "drop the column, or give the robot file what the channel needs (docs/robots.md)",
+            ));
         }
     }
     Ok(out)
@@ -140,7 +138,7 @@ pub fn error_samples(
     robot: &Robot,
     data: &Dataset,
     rows: &[usize],
-) -> Result<Vec<ErrorSamples>, DatasetError> {
+) -> Result<Vec<ErrorSamples>, Error> {
     channel_error_samples(robot, data, rows, dataset_channels(robot, data)?)
 }
 
@@ -153,10 +151,10 @@ pub fn channel_error_samples(
     data: &Dataset,
     rows: &[usize],
     channels: Vec<Box<dyn Channel>>,
-) -> Result<Vec<ErrorSamples>, DatasetError> {
-    let gt = data.pose_columns("gt_").ok_or_else(|| {
+) -> Result<Vec<ErrorSamples>, Error> {
+    let gt = data.pose_columns(Signal::Truth).ok_or_else(|| {
         data.missing_column(
-            "gt_x",
+            &Signal::Truth(0).column(),
             "error identification (Eq. 11 needs the ground-truth pose gt_x ... gt_yaw)",
         )
     })?;

@@ -9,12 +9,14 @@
 //! - [`description`]: the TOML schema of `robots/*.toml` and its validation.
 //! - [`error`]: the one located error (what, where, how to fix) of every crate.
 //! - [`signal`]: the dataset signals (what a log's column holds) and channel groups.
+//! - [`dataset`]: the one columnar dataset (CSV reader, in-memory builder, writer).
 //! - [`interference`]: the closest approach of every pair of cables at a pose.
 //! - [`jacobian_check`]: analytic derivatives against central finite differences.
 
 #![deny(missing_docs)]
 
 pub mod cable;
+pub mod dataset;
 pub mod description;
 pub mod error;
 pub mod interference;
@@ -24,6 +26,7 @@ pub mod robot;
 pub mod signal;
 
 pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
+pub use dataset::Dataset;
 pub use error::{Error, Location};
 pub use interference::{CABLE_CLEARANCE, CablePair, CableSegment};
 pub use pose::{

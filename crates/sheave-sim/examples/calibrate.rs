@@ -22,15 +22,17 @@ fn irma4u() -> Result<(), String> {
             Scenario::load(format!("models/scenarios/{name}.toml")).map_err(|e| e.to_string())?;
         let t1 = Instant::now();
         let mut sim = Simulator::new(&robot, &scenario, 1).map_err(|e| e.to_string())?;
-        let ds = sim
+        let data = sim
             .run(&steps, "irma4u-scan", &mut |_, _| {})
             .map_err(|e| e.to_string())?;
+        let layout = sheave_sim::Layout::new(&robot);
+        let rows: Vec<_> = (0..data.len()).map(|k| layout.sample(&data, k)).collect();
         let t_run = t1.elapsed();
         let mut tmin = f64::INFINITY;
         let mut tmax = 0.0f64;
         let mut lmin = f64::INFINITY;
         let mut lmax = 0.0f64;
-        for r in &ds.rows {
+        for r in &rows {
             for v in r.tensions.iter().flatten() {
                 tmin = tmin.min(*v);
                 tmax = tmax.max(*v);
@@ -42,10 +44,10 @@ fn irma4u() -> Result<(), String> {
         }
         let mut csv = Vec::new();
         let t2 = Instant::now();
-        ds.write_csv(&mut csv).map_err(|e| e.to_string())?;
+        data.write_csv(&mut csv).map_err(|e| e.to_string())?;
         println!(
             "irma4u scan, scenario {name}: {} samples, load-cell tensions {tmin:.1}..{tmax:.1} N, encoder lengths {lmin:.3}..{lmax:.3} m; trajectory expansion {:.2} s, simulation {:.2} s, CSV {:.2} s ({} MB)",
-            ds.rows.len(),
+            rows.len(),
             t_expand.as_secs_f64(),
             t_run.as_secs_f64(),
             t2.elapsed().as_secs_f64(),
@@ -64,19 +66,21 @@ fn ipanema3() -> Result<(), String> {
         let scenario =
             Scenario::load(format!("models/scenarios/{name}.toml")).map_err(|e| e.to_string())?;
         let mut sim = Simulator::new(&robot, &scenario, 1).map_err(|e| e.to_string())?;
-        let ds = sim
+        let data = sim
             .run(&steps, "ipanema3-grid", &mut |_, _| {})
             .map_err(|e| e.to_string())?;
+        let layout = sheave_sim::Layout::new(&robot);
+        let rows: Vec<_> = (0..data.len()).map(|k| layout.sample(&data, k)).collect();
         // Per pose: error of the 1 s average of the tracker position against the command.
         let mut errs = Vec::new();
         let mut k = 0;
-        while k < ds.rows.len() {
-            let seg = ds.rows[k].segment;
+        while k < rows.len() {
+            let seg = rows[k].segment;
             let mut acc = [0.0; 3];
             let mut cnt = 0.0;
-            let cmd = ds.rows[k].command.expect("commanded pose");
-            while k < ds.rows.len() && ds.rows[k].segment == seg {
-                let g = ds.rows[k].truth.expect("tracker");
+            let cmd = rows[k].command.expect("commanded pose");
+            while k < rows.len() && rows[k].segment == seg {
+                let g = rows[k].truth.expect("tracker");
                 for a in 0..3 {
                     acc[a] += g[a];
                 }

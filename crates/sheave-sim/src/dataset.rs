@@ -1,10 +1,11 @@
-//! Datasets in the CSV format of `docs/datasets.md`, and the truth file (an effects
-//! file of `docs/effects.md`: it loads as a scenario and as `estimate --effects`).
+//! The simulator's rows (a [`Sample`] per recorded step) and their column layout
+//! ([`Layout`]), which fill the one columnar [`Dataset`] of `sheave-model` (the CSV
+//! format of `docs/datasets.md`); and the truth file (an effects file of
+//! `docs/effects.md`: it loads as a scenario and as `estimate --effects`).
 
 use crate::effects::Effect;
 use serde::Serialize;
-use sheave_model::Robot;
-use std::io::Write;
+use sheave_model::{Dataset, Robot, Signal};
 
 /// One dataset row: what the sensors reported at time `t`.
 #[derive(Clone, Debug, PartialEq)]
@@ -31,13 +32,12 @@ pub struct Sample {
     pub segment: i64,
 }
 
-/// A dataset: the columns the robot's sensors provide and the rows.
+/// The simulator's column layout: which columns the robot's sensors provide, in file
+/// order, and how a [`Sample`] fills them. The one place of the simulator's column
+/// order; the rows go into the one columnar [`Dataset`] of `sheave-model`.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Dataset {
-    /// Column names, in file order.
-    pub columns: Vec<String>,
-    /// Rows.
-    pub rows: Vec<Sample>,
+pub struct Layout {
+    columns: Vec<String>,
     has: Presence,
 }
 
@@ -51,14 +51,12 @@ struct Presence {
     gt: bool,
 }
 
-const POSE: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
-
-impl Dataset {
-    /// An empty dataset with the columns `robot`'s sensors provide: `t`, `l_<i>` for
-    /// encoders, `sigma_<i>` for swivel encoders on pulleys, `tau_<i>` for load cells,
-    /// `laser_<i>` for lasers, `roll pitch yaw` with an AHRS, `gt_*` with a tracker,
-    /// then `cmd_*`, `payload`, `segment`.
-    pub fn new(robot: &Robot) -> Dataset {
+impl Layout {
+    /// The columns `robot`'s sensors provide: `t`, `l_<i>` for encoders, `sigma_<i>`
+    /// for swivel encoders on pulleys, `tau_<i>` for load cells, `laser_<i>` for
+    /// lasers, `roll pitch yaw` with an AHRS, `gt_*` with a tracker, then `cmd_*`,
+    /// `payload`, `segment`.
+    pub fn new(robot: &Robot) -> Layout {
         let has = Presence {
             l: robot
                 .cables()
@@ -83,33 +81,43 @@ impl Dataset {
             ahrs: robot.ahrs().is_some(),
             gt: robot.tracker().is_some(),
         };
-        let mut columns = vec!["t".to_string()];
-        for (prefix, flags) in [
-            ("l", &has.l),
-            ("sigma", &has.sigma),
-            ("tau", &has.tau),
-            ("laser", &has.laser),
+        let mut signals = vec![Signal::Time];
+        for (signal, flags) in [
+            (Signal::Length as fn(usize) -> Signal, &has.l),
+            (Signal::Swivel, &has.sigma),
+            (Signal::Tension, &has.tau),
+            (Signal::Laser, &has.laser),
         ] {
             for (c, &f) in robot.cables().iter().zip(flags.iter()) {
                 if f {
-                    columns.push(format!("{prefix}_{}", c.index));
+                    signals.push(signal(c.index));
                 }
             }
         }
         if has.ahrs {
-            columns.extend(["roll", "pitch", "yaw"].map(String::from));
+            signals.extend(Signal::AHRS);
         }
         if has.gt {
-            columns.extend(POSE.map(|p| format!("gt_{p}")));
+            signals.extend((0..6).map(Signal::Truth));
         }
-        columns.extend(POSE.map(|p| format!("cmd_{p}")));
-        columns.push("payload".into());
-        columns.push("segment".into());
-        Dataset {
-            columns,
-            rows: Vec::new(),
+        signals.extend((0..6).map(Signal::Command));
+        signals.extend([Signal::Payload, Signal::Segment]);
+        Layout {
+            columns: signals.iter().map(Signal::column).collect(),
             has,
         }
+    }
+
+    /// Column names, in file order.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
+    }
+
+    /// An empty dataset of these columns, `source` naming it in errors.
+    pub fn dataset(&self, source: &str) -> Dataset {
+        let columns: Vec<&str> = self.columns.iter().map(String::as_str).collect();
+        Dataset::from_columns(source, &columns, Vec::new())
+            .expect("the layout names `t` and every column once")
     }
 
     /// The values of one row in column order (`None`: empty cell).
@@ -139,63 +147,58 @@ impl Dataset {
         v
     }
 
-    /// The first infinite or NaN value, as `(row, column name, value)` with `row` the
-    /// 1-based data row (the file's line is `row + 1`, after the header).
-    pub fn first_non_finite(&self) -> Option<(usize, &str, f64)> {
-        for (r, s) in self.rows.iter().enumerate() {
-            for (c, v) in self.values(s).iter().enumerate() {
-                if let Some(x) = v
-                    && !x.is_finite()
-                {
-                    return Some((r + 1, &self.columns[c], *x));
-                }
-            }
+    /// Row `row` of `ds` (a dataset of this layout) as a [`Sample`]: the inverse of
+    /// [`Layout::values`] (a missing cell, and a sensor the robot lacks, is `None`).
+    pub fn sample(&self, ds: &Dataset, row: usize) -> Sample {
+        let mut vals = ds.row(row).iter().map(|&x| (!x.is_nan()).then_some(x));
+        let mut next = || vals.next().flatten();
+        let t = next().unwrap_or(f64::NAN);
+        let mut per_cable = |flags: &[bool]| -> Vec<Option<f64>> {
+            flags.iter().map(|&f| if f { next() } else { None }).collect()
+        };
+        let lengths = per_cable(&self.has.l);
+        let swivels = per_cable(&self.has.sigma);
+        let tensions = per_cable(&self.has.tau);
+        let lasers = per_cable(&self.has.laser);
+        let mut pose = |k: usize| -> Option<Vec<f64>> {
+            let v: Vec<Option<f64>> = (0..k).map(|_| next()).collect();
+            v.into_iter().collect()
+        };
+        let ahrs = if self.has.ahrs {
+            pose(3).map(|v| [v[0], v[1], v[2]])
+        } else {
+            None
+        };
+        let as6 = |v: Vec<f64>| [v[0], v[1], v[2], v[3], v[4], v[5]];
+        let truth = if self.has.gt { pose(6).map(as6) } else { None };
+        let command = pose(6).map(as6);
+        let payload = next().unwrap_or(f64::NAN);
+        let segment = next().map_or(0, |x| x as i64);
+        Sample {
+            t,
+            lengths,
+            swivels,
+            tensions,
+            lasers,
+            ahrs,
+            truth,
+            command,
+            payload,
+            segment,
         }
-        None
     }
 
-    /// Writes the CSV (header row first, `{}` formatting of f64 so values round-trip
-    /// exactly and the bytes depend only on the values; empty cells for `None`).
-    /// A dataset holding an infinite or NaN value is refused (an `InvalidData` error
-    /// naming the row and column) before anything is written: the last defence against
-    /// an effect whose magnitude escaped validation.
-    pub fn write_csv<W: Write>(&self, mut w: W) -> std::io::Result<()> {
-        if let Some((row, col, v)) = self.first_non_finite() {
-            return Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!(
-                    "row {row} (line {}), column `{col}`: the simulated value {v} is not finite; an effect's magnitude is beyond any machine (docs/effects.md gives the plausible ranges)",
-                    row + 1
-                ),
-            ));
-        }
-        writeln!(w, "{}", self.columns.join(","))?;
-        let mut line = String::with_capacity(512);
-        for s in &self.rows {
-            line.clear();
-            let vals = self.values(s);
-            let last = vals.len() - 1;
-            for (k, v) in vals.iter().enumerate() {
-                use std::fmt::Write as _;
-                if k == last {
-                    // segment: an integer
-                    let _ = write!(line, "{}", s.segment);
-                } else if let Some(x) = v {
-                    let _ = write!(line, "{x}");
-                }
-                if k != last {
-                    line.push(',');
-                }
-            }
-            line.push('\n');
-            w.write_all(line.as_bytes())?;
-        }
-        Ok(())
-    }
-
-    /// The column index of `name`.
-    pub fn column(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|c| c == name)
+    /// Appends `s` to `ds` (a dataset of this layout, [`Layout::dataset`]). A value
+    /// that is not finite is refused, naming the row and column, and nothing is
+    /// appended: the last defence against an effect whose magnitude escaped
+    /// validation. (The layout gives every row its time stamp and one value per column,
+    /// and the simulator's clock never goes back, so that is the refusal there is.)
+    pub fn push(&self, ds: &mut Dataset, s: &Sample) -> Result<(), sheave_model::Error> {
+        ds.push_row(&self.values(s)).map_err(|e| {
+            e.with_hint(
+                "an effect's magnitude is beyond any machine; keep the scenario's effect magnitudes within the plausible ranges of docs/effects.md",
+            )
+        })
     }
 }
 
@@ -248,14 +251,18 @@ impl Truth<'_> {
 mod tests {
     use super::*;
 
+    /// The bytes the simulator writes: the columns of the robot's sensors in their
+    /// order, `{}` formatting, empty cells for missing values, an integer segment; and
+    /// a value that is not finite refused with its row and column, nothing appended.
     #[test]
-    fn non_finite_values_are_refused_with_row_and_column() {
+    fn rows_fill_the_dataset_and_non_finite_values_are_refused() {
         let robot = Robot::load(format!(
             "{}/../../robots/irma4u.toml",
             env!("CARGO_MANIFEST_DIR")
         ))
         .unwrap();
-        let mut ds = Dataset::new(&robot);
+        let layout = Layout::new(&robot);
+        let mut ds = layout.dataset("scan");
         let n = robot.cable_count();
         let row = |t: f64| Sample {
             t,
@@ -265,22 +272,30 @@ mod tests {
             lasers: vec![None; n],
             ahrs: Some([0.0; 3]),
             truth: Some([0.0; 6]),
-            command: Some([0.0; 6]),
-            payload: 0.0,
-            segment: 0,
+            command: None,
+            payload: 0.5,
+            segment: 3,
         };
-        ds.rows.push(row(0.0));
-        ds.rows.push(row(0.1));
+        layout.push(&mut ds, &row(0.0)).unwrap();
+        layout.push(&mut ds, &row(0.1)).unwrap();
         let mut buf = Vec::new();
         ds.write_csv(&mut buf).unwrap();
-        ds.rows[1].tensions[2] = Some(f64::NAN);
         assert_eq!(
-            ds.first_non_finite().map(|f| (f.0, f.1.to_string())),
-            Some((2, "tau_3".to_string()))
+            String::from_utf8(buf).unwrap(),
+            "t,l_1,l_2,l_3,l_4,sigma_1,sigma_2,sigma_3,sigma_4,tau_1,tau_2,tau_3,tau_4,roll,pitch,yaw,\
+             gt_x,gt_y,gt_z,gt_roll,gt_pitch,gt_yaw,cmd_x,cmd_y,cmd_z,cmd_roll,cmd_pitch,cmd_yaw,payload,segment\n\
+             0,1,1,1,1,0.1,0.1,0.1,0.1,50,50,50,50,0,0,0,0,0,0,0,0,0,,,,,,,0.5,3\n\
+             0.1,1,1,1,1,0.1,0.1,0.1,0.1,50,50,50,50,0,0,0,0,0,0,0,0,0,,,,,,,0.5,3\n"
         );
-        let mut buf = Vec::new();
-        let e = ds.write_csv(&mut buf).unwrap_err().to_string();
-        assert!(e.starts_with("row 2 (line 3), column `tau_3`"), "{e}");
-        assert!(buf.is_empty(), "nothing written");
+        assert_eq!(layout.sample(&ds, 1), row(0.1));
+        let mut bad = row(0.2);
+        bad.tensions[2] = Some(f64::NAN);
+        let e = layout.push(&mut ds, &bad).unwrap_err().to_string();
+        assert!(
+            e.starts_with("scan:4 (row 3), column `tau_3`: the value NaN is not finite"),
+            "{e}"
+        );
+        assert!(e.contains("docs/effects.md"), "{e}");
+        assert_eq!(ds.len(), 2, "nothing appended");
     }
 }

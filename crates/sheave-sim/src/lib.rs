@@ -21,7 +21,9 @@ pub mod trajectory;
 // estimator; the simulator re-exports it under its historical paths.
 pub use sheave_effects::{catenary, effects, envelope, scenario};
 
-pub use dataset::{Dataset, HomingTruth, Sample, Truth};
+pub use dataset::{HomingTruth, Layout, Sample, Truth};
+/// The dataset the simulator produces: the one columnar dataset of `sheave-model`.
+pub use sheave_model::Dataset;
 pub use error::{SimError, StaticsError};
 pub use sanity::{SanityLimits, SanityReport};
 pub use scenario::Scenario;

@@ -4,7 +4,7 @@
 use sheave_model::{PoseVector, Robot, rotation_rpy, rpy_from_rotation};
 use sheave_sim::effects::*;
 use sheave_sim::envelope::Envelope;
-use sheave_sim::{Dataset, Effect, Scenario, Simulator, Step, Truth};
+use sheave_sim::{Dataset, Effect, Layout, Sample, Scenario, Simulator, Step, Truth};
 use std::collections::BTreeSet;
 
 fn robot(name: &str) -> Robot {
@@ -35,14 +35,43 @@ fn steps(r: &Robot) -> Vec<Step> {
         .collect()
 }
 
-fn simulate(r: &Robot, effects: Vec<Box<dyn Effect>>, seed: u64) -> Dataset {
+/// A simulated dataset with its rows read back as the simulator's samples.
+struct Run {
+    ds: Dataset,
+    layout: Layout,
+    rows: Vec<Sample>,
+    columns: Vec<String>,
+}
+
+impl Run {
+    fn new(r: &Robot, ds: Dataset) -> Run {
+        let layout = Layout::new(r);
+        let rows = (0..ds.len()).map(|k| layout.sample(&ds, k)).collect();
+        let columns = ds.columns().to_vec();
+        assert_eq!(columns, layout.columns());
+        Run {
+            ds,
+            layout,
+            rows,
+            columns,
+        }
+    }
+    fn values(&self, s: &Sample) -> Vec<Option<f64>> {
+        self.layout.values(s)
+    }
+    fn write_csv(&self, w: &mut Vec<u8>) -> std::io::Result<()> {
+        self.ds.write_csv(w)
+    }
+}
+
+fn simulate(r: &Robot, effects: Vec<Box<dyn Effect>>, seed: u64) -> Run {
     let s = Scenario::from_effects("test", effects);
     let mut sim = Simulator::new(r, &s, seed).unwrap();
-    sim.run(&steps(r), "test", &mut |_, _| {}).unwrap()
+    Run::new(r, sim.run(&steps(r), "test", &mut |_, _| {}).unwrap())
 }
 
 /// Columns whose values differ between two datasets (by more than `tol`).
-fn changed(a: &Dataset, b: &Dataset, tol: f64) -> BTreeSet<String> {
+fn changed(a: &Run, b: &Run, tol: f64) -> BTreeSet<String> {
     assert_eq!(a.columns, b.columns);
     let mut out = BTreeSet::new();
     for (ra, rb) in a.rows.iter().zip(&b.rows) {
@@ -331,7 +360,7 @@ fn same_seed_same_bytes_and_truth_lists_every_effect() {
     let st = steps(&r);
     let bytes = |seed| {
         let mut sim = Simulator::new(&r, &s, seed).unwrap();
-        let ds = sim.run(&st, "t", &mut |_, _| {}).unwrap();
+        let ds = Run::new(&r, sim.run(&st, "t", &mut |_, _| {}).unwrap());
         let mut v = Vec::new();
         ds.write_csv(&mut v).unwrap();
         (v, sim.homing().clone(), ds.rows.len())
@@ -427,7 +456,7 @@ fn correlated_noise_keeps_its_spread_and_envelope() {
         }),
     ];
     let mut sim = Simulator::new(&r, &Scenario::from_effects("corr", effects), 3).unwrap();
-    let ds = sim.run(&steps, "corr", &mut |_, _| {}).unwrap();
+    let ds = Run::new(&r, sim.run(&steps, "corr", &mut |_, _| {}).unwrap());
     let roll: Vec<f64> = ds.rows.iter().map(|s| s.ahrs.unwrap()[0] - h[3]).collect();
     let m = roll.iter().sum::<f64>() / roll.len() as f64;
     let var = roll.iter().map(|x| (x - m).powi(2)).sum::<f64>() / roll.len() as f64;

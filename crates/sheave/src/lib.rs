@@ -54,7 +54,6 @@
 //! fn _names(
 //!     _: sheave::SampleEstimate,
 //!     _: sheave::Workspace,
-//!     _: sheave::DatasetError,
 //!     _: sheave::Builtin,
 //!     _: sheave::PoseFrame,
 //!     _: sheave::PoseVector,
@@ -87,7 +86,7 @@ pub mod model {
 /// [`Builtin`]), error models
 /// ([`ErrorModel`]), the error-model files
 /// ([`ChannelSet`]), datasets
-/// ([`Dataset`], [`DatasetError`],
+/// ([`Dataset`], defined in `sheave-model` and shared with the simulator,
 /// `docs/datasets.md`), the solvers and the estimator
 /// ([`Estimator`], one
 /// [`SampleEstimate`] per sample, a reusable
@@ -126,7 +125,7 @@ pub use sheave_estimate::EffectModel;
 pub use sheave_estimate::channel::Builtin;
 #[doc(no_inline)]
 pub use sheave_estimate::{
-    Channel, ChannelSet, ChannelSpec, Dataset, DatasetError, ErrorModel, Estimator, GaussNewton,
+    Channel, ChannelSet, ChannelSpec, Dataset, ErrorModel, Estimator, GaussNewton,
     LevenbergMarquardt, SampleEstimate, SolveReport, Solver, Status, Summary, Workspace,
 };
 #[doc(no_inline)]

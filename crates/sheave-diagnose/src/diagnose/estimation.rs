@@ -10,7 +10,7 @@ use sheave_estimate::{
     AnySolver, ChannelSet, ChannelSpec, Dataset, EffectModel, Estimator, GaussNewton,
     SampleEstimate, Summary, Termination,
 };
-use sheave_model::Robot;
+use sheave_model::{Robot, Signal};
 use std::collections::BTreeMap;
 
 pub(super) fn specs(channels: &[LoggedChannel], floors: &[f64]) -> Vec<ChannelSpec> {
@@ -46,18 +46,18 @@ pub fn floor_models(robot: &Robot, floors: &BTreeMap<String, f64>) -> Result<Cha
         for c in robot.cables() {
             let i = c.index;
             for (name, b) in [
-                (format!("l_{i}"), Builtin::CableLength(i)),
-                (format!("sigma_{i}"), Builtin::SwivelAngle(i)),
-                (format!("laser_{i}"), Builtin::Laser(i, 0.0)),
+                (Signal::Length(i).column(), Builtin::CableLength(i)),
+                (Signal::Swivel(i).column(), Builtin::SwivelAngle(i)),
+                (Signal::Laser(i).column(), Builtin::Laser(i, 0.0)),
             ] {
                 if floors.contains_key(&name) {
                     v.push((name, b));
                 }
             }
         }
-        for (k, n) in ["roll", "pitch", "yaw"].iter().enumerate() {
-            if floors.contains_key(*n) {
-                v.push((n.to_string(), Builtin::Ahrs(k)));
+        for (k, s) in Signal::AHRS.iter().enumerate() {
+            if floors.contains_key(&s.column()) {
+                v.push((s.column(), Builtin::Ahrs(k)));
             }
         }
         (v, ())

@@ -22,7 +22,7 @@ use selection::{Problem, screen};
 use sheave_effects::Scenario;
 use sheave_estimate::channel::Builtin;
 use sheave_estimate::{Dataset, EffectModel};
-use sheave_model::Robot;
+use sheave_model::{Robot, Signal};
 use std::collections::BTreeMap;
 use std::time::Instant;
 
@@ -122,7 +122,7 @@ pub fn diagnose(
     let tensions = robot
         .cables()
         .iter()
-        .all(|c| train.column(&format!("tau_{}", c.index)).is_some());
+        .all(|c| train.signal(Signal::Tension(c.index)).is_some());
     let (train_src, hold_src, how) = match holdout {
         Some(h) => (
             Source::new(train, &channels)?,

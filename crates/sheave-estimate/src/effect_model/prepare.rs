@@ -5,7 +5,7 @@
 use super::EffectModel;
 use super::params::LATENCY_GROUPS;
 use super::predict::{CableRow, RowEffects};
-use crate::dataset::{Dataset, DatasetError};
+use sheave_model::{Dataset, Error, Signal};
 use sheave_effects::ChannelGroup;
 use sheave_model::wrap_angle;
 
@@ -32,25 +32,17 @@ pub struct Prepared {
 }
 
 fn is_angle(name: &str) -> bool {
-    name.starts_with("sigma_")
-        || matches!(
-            name,
-            "roll" | "pitch" | "yaw" | "gt_roll" | "gt_pitch" | "gt_yaw"
-        )
+    matches!(
+        Signal::parse(name),
+        Some(Signal::Swivel(_) | Signal::Roll | Signal::Pitch | Signal::Yaw | Signal::Truth(3..))
+    )
 }
 
 fn group_columns(data: &Dataset, g: ChannelGroup) -> Vec<usize> {
     data.columns()
         .iter()
         .enumerate()
-        .filter(|(_, c)| match g {
-            ChannelGroup::Length => c.starts_with("l_"),
-            ChannelGroup::Swivel => c.starts_with("sigma_"),
-            ChannelGroup::Tension => c.starts_with("tau_"),
-            ChannelGroup::Laser => c.starts_with("laser_"),
-            ChannelGroup::Ahrs => matches!(c.as_str(), "roll" | "pitch" | "yaw"),
-            ChannelGroup::Truth => c.starts_with("gt_"),
-        })
+        .filter(|(_, c)| Signal::parse(c).and_then(|s| s.group()) == Some(g))
         .map(|(k, _)| k)
         .collect()
 }
@@ -142,7 +134,7 @@ impl EffectModel {
     /// needs must exist (a missing one is an error naming it); a missing, non-finite
     /// or non-positive cell makes that sample's corrections for that cable follow the
     /// slack rule of `docs/effects.md` and is counted.
-    pub fn prepare(&self, data: &Dataset) -> Result<Prepared, DatasetError> {
+    pub fn prepare(&self, data: &Dataset) -> Result<Prepared, Error> {
         let n = self.robot.cable_count();
         let p = &self.params;
         let mut shifted = Vec::new();
@@ -167,7 +159,7 @@ impl EffectModel {
         let uses = self.uses_tensions();
         let mut tau_cols = vec![None; n];
         for (k, c) in self.robot.cables().iter().enumerate() {
-            let name = format!("tau_{}", c.index);
+            let name = Signal::Tension(c.index).column();
             tau_cols[k] = data.column(&name);
             if uses && tau_cols[k].is_none() {
                 return Err(data.missing_column(

@@ -27,7 +27,7 @@ use cases::{Case, Effects, Rig, cases, ipanema3_noise};
 use score::{Scored, score, truth_of};
 use sheave_diagnose::{Options, diagnose};
 use sheave_estimate::Dataset;
-use sheave_model::Robot;
+use sheave_model::{Robot, Signal};
 use sheave_sim::trajectory::Trajectory;
 use sheave_sim::{Effect, Scenario, Simulator, Step, TrajectorySource};
 use std::path::PathBuf;
@@ -86,14 +86,13 @@ fn simulate(
     let mut ds = sim
         .run(steps, name, &mut |_, _| {})
         .map_err(|e| format!("{name}: {e}"))?;
-    if let Some((c, a, p)) = drum {
-        for s in &mut ds.rows {
-            if let Some(l) = s.lengths.get_mut(c - 1).and_then(|l| l.as_mut()) {
-                *l += a * (2.0 * std::f64::consts::PI * *l / p).sin();
-            }
-        }
+    if let Some((c, a, p)) = drum
+        && let Some(col) = ds.signal(Signal::Length(c))
+    {
+        ds.update_column(col, |l| l + a * (2.0 * std::f64::consts::PI * l / p).sin())
+            .map_err(|e| e.to_string())?;
     }
-    crate::convert::to_estimate(&ds, name)
+    Ok(ds)
 }
 
 fn steps(rig: Rig, robot: &Robot, samples: usize, repo: &Repo) -> Result<Vec<Step>, String> {

@@ -2,7 +2,8 @@
 //! creep over time, the settling statics, and the run loop over a trajectory.
 
 use super::{Simulator, check_memory};
-use crate::dataset::Dataset;
+use crate::dataset::Layout;
+use sheave_model::Dataset;
 use crate::error::{SimError, StaticsError};
 use crate::statics::{IgsmSolution, Machine, forward_statics, inverse_geometrico_static};
 use crate::trajectory::Step;
@@ -103,8 +104,10 @@ impl Simulator {
     }
 
     /// Runs an expanded trajectory under plain inverse-kinematics control and returns
-    /// the dataset of its recorded steps. `progress(done, total)` is called now and
-    /// then. Errors name the step. A run whose dataset would not fit in
+    /// the dataset of its recorded steps (`label` its source in error messages).
+    /// `progress(done, total)` is called now and then. Errors name the step; a
+    /// simulated value that is not finite stops the run with its dataset row and
+    /// column. A run whose dataset would not fit in
     /// [`MEMORY_LIMIT`](super::MEMORY_LIMIT) is refused before it starts; the physical sanity of the
     /// recorded samples is in [`Simulator::sanity`] afterwards.
     pub fn run(
@@ -113,7 +116,8 @@ impl Simulator {
         label: &str,
         progress: &mut dyn FnMut(usize, usize),
     ) -> Result<Dataset, SimError> {
-        let mut ds = Dataset::new(&self.robot);
+        let layout = Layout::new(&self.robot);
+        let mut ds = layout.dataset(label);
         let recorded = steps.iter().filter(|s| s.record).count();
         check_memory(&self.robot, steps.len(), recorded).map_err(|m| {
             SimError::new(
@@ -122,7 +126,7 @@ impl Simulator {
                 "simulate fewer samples (--samples, or the trajectory's `samples`), or split the run",
             )
         })?;
-        ds.rows.reserve(recorded);
+        ds.reserve(recorded);
         let total = steps.len();
         for (k, s) in steps.iter().enumerate() {
             let at = |e: SimError| {
@@ -145,7 +149,10 @@ impl Simulator {
             self.advance(s.t - self.time).map_err(at)?;
             self.command_pose(&s.pose).map_err(at)?;
             if s.record {
-                ds.rows.push(self.measure(s.segment));
+                let sample = self.measure(s.segment);
+                layout.push(&mut ds, &sample).map_err(|e| {
+                    SimError::new(e.location.to_string(), e.message, e.hint)
+                })?;
             }
             if k % 1024 == 0 || k + 1 == total {
                 progress(k + 1, total);

@@ -1,34 +1,29 @@
 //! The CSV reader: a dataset from a file or from CSV text, every cell checked.
 
-use super::error::echo;
-use super::{Dataset, DatasetError};
+use super::{Dataset, table_error};
+use crate::description::echo_cell as echo;
+use crate::{Error, Location};
 use std::path::Path;
 
 impl Dataset {
     /// Reads a dataset file.
-    pub fn load(path: impl AsRef<Path>) -> Result<Dataset, DatasetError> {
+    pub fn load(path: impl AsRef<Path>) -> Result<Dataset, Error> {
         let path = path.as_ref();
         let file = path.display().to_string();
-        let text = sheave_model::description::read_text(path).map_err(|e| DatasetError {
-            file: file.clone(),
-            line: e.location().0,
-            column: None,
-            row: None,
-            message: e.message("dataset"),
-            hint: e.hint("check the path"),
+        let text = crate::description::read_text(path).map_err(|e| {
+            Error::new(
+                Location::table(file.clone(), e.location().0, None, None),
+                e.message("dataset"),
+                e.hint("check the path"),
+            )
         })?;
         Dataset::from_csv_str(&text, &file)
     }
 
     /// Parses CSV text; `file` names it in errors.
-    pub fn from_csv_str(text: &str, file: &str) -> Result<Dataset, DatasetError> {
-        let err = |line: usize, column: Option<&str>, message: String, hint: &str| DatasetError {
-            file: file.to_string(),
-            line,
-            row: None,
-            column: column.map(str::to_string),
-            message,
-            hint: hint.to_string(),
+    pub fn from_csv_str(text: &str, file: &str) -> Result<Dataset, Error> {
+        let err = |line: usize, column: Option<&str>, message: String, hint: &str| {
+            table_error(file, line, None, column, message, hint)
         };
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
@@ -52,9 +47,11 @@ impl Dataset {
         let mut last_t = f64::NEG_INFINITY;
         let mut rows = Vec::new();
         for (r, rec) in rdr.records().enumerate() {
-            let at_row = |e: DatasetError| DatasetError {
-                row: Some(r + 1),
-                ..e
+            let at_row = |mut e: Error| {
+                if let Location::Table { row, .. } = &mut e.location {
+                    *row = Some(r + 1);
+                }
+                e
             };
             let rec = rec.map_err(|e| {
                 let pos = e.position().cloned();
@@ -156,8 +153,8 @@ mod tests {
         assert!(d.value(1, 1).is_nan());
         assert_eq!(d.segments(), vec![0..2, 2..3]);
         let e = Dataset::from_csv_str("t,l_1\n0,1.5\n0.1,abc\n", "d.csv").unwrap_err();
-        assert_eq!(e.line, 3);
-        assert_eq!(e.column.as_deref(), Some("l_1"));
+        assert_eq!(e.location.line(), Some(3));
+        assert_eq!(e.location.key(), Some("l_1"));
         assert!(
             e.to_string()
                 .starts_with("d.csv:3 (row 2), column `l_1`: `abc` is not a number"),
@@ -166,6 +163,6 @@ mod tests {
         let e = Dataset::from_csv_str("t,l_1\n0,NaN\n", "d.csv").unwrap_err();
         assert!(e.message.contains("not a finite number"));
         let e = Dataset::from_csv_str("time,l_1\n0,1\n", "d.csv").unwrap_err();
-        assert_eq!(e.column.as_deref(), Some("t"));
+        assert_eq!(e.location.key(), Some("t"));
     }
 }

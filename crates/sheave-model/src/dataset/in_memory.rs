@@ -1,7 +1,8 @@
 //! The in-memory constructor: a dataset from values held in memory, with the checks
 //! of the CSV reader.
 
-use super::{Dataset, DatasetError};
+use super::{Dataset, table_error};
+use crate::Error;
 
 /// Building a dataset from values held in memory (e.g. a simulated run), without a
 /// CSV text round trip.
@@ -18,15 +19,11 @@ impl Dataset {
         source: &str,
         columns: &[&str],
         data: Vec<f64>,
-    ) -> Result<Dataset, DatasetError> {
-        let err = |line: usize, column: Option<&str>, message: String, hint: &str| DatasetError {
-            file: source.to_string(),
-            line,
+    ) -> Result<Dataset, Error> {
+        let err = |line: usize, column: Option<&str>, message: String, hint: &str| {
             // Line `r + 2` holds data row `r + 1`; the header (line 1) has no row.
-            row: line.checked_sub(1).filter(|&r| r > 0),
-            column: column.map(str::to_string),
-            message,
-            hint: hint.to_string(),
+            let row = line.checked_sub(1).filter(|&r| r > 0);
+            table_error(source, line, row, column, message, hint)
         };
         let columns: Vec<String> = columns.iter().map(|c| c.to_string()).collect();
         let (index, t_col) = super::columns::index_columns(source, &columns)?;
@@ -123,19 +120,19 @@ mod tests {
         let nan = f64::NAN;
         let e = Dataset::from_columns("d", &["t", "l_1"], vec![0.0, 1.0, 0.1, f64::INFINITY])
             .unwrap_err();
-        assert_eq!((e.line, e.column.as_deref()), (3, Some("l_1")));
+        assert_eq!((e.location.line(), e.location.key()), (Some(3), Some("l_1")));
         assert!(
             e.to_string()
                 .starts_with("d:3 (row 2), column `l_1`: `inf` is not a finite number"),
             "{e}"
         );
         let e = Dataset::from_columns("d", &["t", "l_1"], vec![0.2, 1.0, 0.1, 1.0]).unwrap_err();
-        assert_eq!((e.line, e.column.as_deref()), (3, Some("t")));
+        assert_eq!((e.location.line(), e.location.key()), (Some(3), Some("t")));
         assert!(e.message.contains("time goes backwards"), "{e}");
         let e = Dataset::from_columns("d", &["t", "l_1"], vec![nan, 1.0]).unwrap_err();
-        assert_eq!((e.line, e.column.as_deref()), (2, Some("t")));
+        assert_eq!((e.location.line(), e.location.key()), (Some(2), Some("t")));
         let e = Dataset::from_columns("d", &["time", "l_1"], vec![0.0, 1.0]).unwrap_err();
-        assert_eq!((e.line, e.column.as_deref()), (1, Some("t")));
+        assert_eq!((e.location.line(), e.location.key()), (Some(1), Some("t")));
         let e = Dataset::from_columns("d", &["t", "t"], vec![0.0, 1.0]).unwrap_err();
         assert!(e.message.contains("twice"), "{e}");
         let e = Dataset::from_columns("d", &["t", ""], vec![0.0, 1.0]).unwrap_err();

@@ -1,17 +1,25 @@
 //! Datasets in the CSV format of `docs/datasets.md`: a header row, then one row per
 //! sample; `t` is required and increasing; empty cells are missing values. A cell that
-//! is not a finite number is an error naming the file, row and column.
+//! is not a finite number is an error naming the file, row and column
+//! ([`Location::Table`]).
+//!
+//! One columnar type, [`Dataset`], for every crate: the simulator builds one row by row
+//! ([`Dataset::push_row`]) and writes it ([`Dataset::write_csv`]); the estimator, the
+//! identification and the diagnosis read one from a file ([`Dataset::load`]) or take
+//! the simulator's as it is, without a CSV text round trip.
 
 mod columns;
-mod error;
 mod in_memory;
 mod read;
+mod write;
 
-pub use error::DatasetError;
-
+use crate::{Error, Location, Signal};
 use std::collections::HashMap;
 
-/// A dataset held in memory, row-major; a missing (empty) cell is NaN.
+/// A dataset held in memory, row-major; a missing (empty) cell is NaN. Every other
+/// value is finite: the reader, [`Dataset::from_columns`] and [`Dataset::push_row`]
+/// refuse anything else, so a dataset never holds an infinite value or a NaN that is
+/// not a missing cell.
 #[derive(Clone, Debug)]
 pub struct Dataset {
     source: String,
@@ -49,6 +57,11 @@ impl Dataset {
         self.index.get(name).copied()
     }
 
+    /// Index of the column of `signal`.
+    pub fn signal(&self, signal: Signal) -> Option<usize> {
+        self.column(&signal.column())
+    }
+
     /// Row `row` (0-based) as a slice in column order; NaN marks an empty cell.
     pub fn row(&self, row: usize) -> &[f64] {
         let n = self.columns.len();
@@ -72,29 +85,28 @@ impl Dataset {
         col: Option<usize>,
         message: String,
         hint: &str,
-    ) -> DatasetError {
-        DatasetError {
-            file: self.source.clone(),
-            line: self.lines.get(row).copied().unwrap_or(0),
-            row: self.rows.get(row).copied(),
-            column: col.map(|c| self.columns[c].clone()),
+    ) -> Error {
+        Error::new(
+            Location::table(
+                self.source.clone(),
+                self.lines.get(row).copied().unwrap_or(0),
+                self.rows.get(row).copied(),
+                col.map(|c| self.columns[c].clone()),
+            ),
             message,
-            hint: hint.to_string(),
-        }
+            hint,
+        )
     }
 
     /// An error about a missing column.
-    pub fn missing_column(&self, name: &str, needed_by: &str) -> DatasetError {
-        DatasetError {
-            file: self.source.clone(),
-            line: 1,
-            row: None,
-            column: Some(name.to_string()),
-            message: format!("the column is missing, and {needed_by} needs it"),
-            hint: format!(
+    pub fn missing_column(&self, name: &str, needed_by: &str) -> Error {
+        Error::new(
+            Location::table(self.source.clone(), 1, None, Some(name.to_string())),
+            format!("the column is missing, and {needed_by} needs it"),
+            format!(
                 "add a `{name}` column (docs/datasets.md lists the dataset columns), or remove what needs it"
             ),
-        }
+        )
     }
 
     /// A dataset of the rows `rows` (in the order given), with their file lines kept
@@ -122,7 +134,7 @@ impl Dataset {
     /// Contiguous runs of rows with the same `segment` id (one run when there is no
     /// `segment` column), as row ranges.
     pub fn segments(&self) -> Vec<std::ops::Range<usize>> {
-        let Some(c) = self.column("segment") else {
+        let Some(c) = self.signal(Signal::Segment) else {
             let whole = 0..self.len();
             return if self.is_empty() {
                 Vec::new()
@@ -144,4 +156,20 @@ impl Dataset {
         }
         out
     }
+}
+
+/// An error at a place of the table `file` (line 0: not about a line).
+fn table_error(
+    file: &str,
+    line: usize,
+    row: Option<usize>,
+    column: Option<&str>,
+    message: String,
+    hint: &str,
+) -> Error {
+    Error::new(
+        Location::table(file, line, row, column.map(str::to_string)),
+        message,
+        hint,
+    )
 }
