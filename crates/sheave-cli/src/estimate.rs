@@ -5,7 +5,7 @@ use sheave_estimate::{
     AnySolver, ChannelSet, Dataset, EffectModel, Estimator, GaussNewton, LevenbergMarquardt,
     SampleEstimate, Summary,
 };
-use sheave_model::Robot;
+use sheave_model::{COORDINATE_NAMES, Robot, Signal};
 use std::io::Write;
 
 /// Which solver.
@@ -244,8 +244,7 @@ fn write_poses(
         }
     }
     writeln!(f)?;
-    const NAMES: [&str; 6] = ["x", "y", "z", "roll", "pitch", "yaw"];
-    let tcol = data.column("t").expect("t is required");
+    let tcol = data.signal(Signal::Time).expect("t is required");
     for (row, e) in est.iter().enumerate() {
         let p = &e.report.pose;
         // Empty cells for values a failed solve could not compute: never `NaN`.
@@ -286,7 +285,7 @@ fn write_poses(
                         ",{},{},{},{},{}",
                         d.rank,
                         num(d.weakness, 6),
-                        NAMES[d.weakest],
+                        COORDINATE_NAMES[d.weakest],
                         u8::from(d.poorly_determined),
                         num(d.chi2, 6)
                     )?;

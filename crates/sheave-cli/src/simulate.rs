@@ -79,7 +79,9 @@ pub fn run(args: &SimulateArgs) -> Result<(), String> {
         .map_err(|e| e.to_string())?;
     pb.finish_and_clear();
     let out = &args.output;
-    let t = ds.signal(sheave_model::Signal::Time).expect("a dataset has `t`");
+    let t = ds
+        .signal(sheave_model::Signal::Time)
+        .expect("a dataset has `t`");
     let (Some(first), Some(last)) = (
         (!ds.is_empty()).then(|| ds.value(0, t)),
         ds.len().checked_sub(1).map(|r| ds.value(r, t)),

@@ -319,7 +319,7 @@ fn estimate(
     let keep = &res[..res.len() - TAIL];
     let s = Summary::of(keep);
     assert_eq!(s.converged, 1.0, "{}: {:?}", rig.name, s.failures);
-    let gt = data.pose_columns("gt_").unwrap();
+    let gt = data.pose_columns(sheave_model::Signal::Truth).unwrap();
     let (mut dp, mut dr) = (Vec::new(), Vec::new());
     for (row, e) in keep.iter().enumerate() {
         let g = PoseVector::from_fn(|k, _| match &prepared {

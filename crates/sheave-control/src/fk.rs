@@ -38,7 +38,7 @@ use sheave_estimate::{
     AnySolver, Channel, ChannelSet, ChannelSpec, Estimator, EvalContext, EvalError, GaussNewton,
     LevenbergMarquardt, Status, Termination, Workspace,
 };
-use sheave_model::{PointAnchor, Pose, PoseFrame, PoseVector, Robot};
+use sheave_model::{PointAnchor, Pose, PoseFrame, PoseVector, Robot, Signal};
 
 /// Which cable-length model the FK and the IK use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -76,7 +76,7 @@ impl Channel for StraightLineLength {
         format!("l_std_{}", self.cable)
     }
     fn measurement_column(&self) -> String {
-        format!("l_{}", self.cable)
+        Signal::Length(self.cable).column()
     }
     fn check(&self, robot: &Robot) -> Result<(), String> {
         if robot.cable(self.cable).is_none() {

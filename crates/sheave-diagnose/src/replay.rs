@@ -160,7 +160,9 @@ pub fn replay_gap_with_progress(
         return Ok(None);
     }
     let src = data.source();
-    let cmd_cols = data.pose_columns(Signal::Command).expect("checked by has_commands");
+    let cmd_cols = data
+        .pose_columns(Signal::Command)
+        .expect("checked by has_commands");
     let Some(gt_cols) = data.pose_columns(Signal::Truth) else {
         return Err(format!(
             "{src}: the replay needs the tracker's ground truth (`gt_x` ... `gt_yaw`) and the log has no complete set of these columns"

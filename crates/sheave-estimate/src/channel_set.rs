@@ -12,8 +12,8 @@ use crate::channel::{Channel, EvalContext};
 use crate::error_model::ErrorModel;
 use serde::Deserialize;
 use sheave_model::Error;
-use sheave_model::{Robot, Signal};
 use sheave_model::description::{line_column, read_file, toml_error};
+use sheave_model::{Robot, Signal};
 use std::path::Path;
 use toml::Spanned;
 

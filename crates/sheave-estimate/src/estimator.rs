@@ -4,16 +4,16 @@
 use crate::EvalError;
 use crate::channel::{Builtin, ResidualKind};
 use crate::channel_set::ChannelSet;
-use sheave_model::{Dataset, Error};
 use crate::effect_model::{EffectModel, NoTheta, Prepared, RowEffects};
 use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver};
 use nalgebra::Vector3;
 use rayon::prelude::*;
 use sheave_model::{CableState, Pose, PoseVector, Robot, Signal, wrap_angle};
+use sheave_model::{Dataset, Error};
 use std::time::Instant;
 
-pub use crate::quality::{Diagnostics, Implausible, SIGMA_LIMITS, Summary};
 use crate::quality::diagnostics_of;
+pub use crate::quality::{Diagnostics, Implausible, SIGMA_LIMITS, Summary};
 
 /// Built-in or user channel, with its residual kind, resolved once per estimator.
 #[derive(Clone, Copy, Debug)]

@@ -29,15 +29,15 @@ pub mod solver;
 
 pub use channel::{Channel, EvalContext, EvalError, ResidualKind};
 pub use channel_set::{ChannelSet, ChannelSpec, PLAUSIBLE_ERROR};
-/// The dataset, defined in `sheave-model` (shared with the simulator), re-exported for
-/// the estimator's users.
-pub use sheave_model::{Dataset, dataset};
 pub use effect_model::EffectModel;
 pub use error_model::{ErrorModel, ErrorModelError};
 pub use estimator::{
     Diagnostics, Estimator, Implausible, InitialGuess, SIGMA_LIMITS, SampleEstimate, Summary,
     Workspace,
 };
+/// The dataset, defined in `sheave-model` (shared with the simulator), re-exported for
+/// the estimator's users.
+pub use sheave_model::{Dataset, dataset};
 pub use solver::{
     AnySolver, GaussNewton, LevenbergMarquardt, SolveReport, Solver, Status, Termination,
 };

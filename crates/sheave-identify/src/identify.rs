@@ -3,13 +3,13 @@
 
 use crate::fit::{Bins, Fit, bin_peaks, fit_inverse, fit_linear, fit_polynomial, kde_weights};
 use serde::Serialize;
+use sheave_estimate::Dataset;
 use sheave_estimate::channel::{
     AhrsPitch, AhrsRoll, AhrsYaw, Builtin, CableLength, Channel, EvalContext, LaserLength,
     ResidualKind, SwivelAngle,
 };
 use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
 use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
-use sheave_estimate::Dataset;
 use sheave_model::{Error, Location, Signal};
 use sheave_model::{PoseVector, Robot, wrap_angle};
 use std::sync::Arc;
@@ -87,10 +87,7 @@ pub struct ErrorSamples {
 /// swivel angle `sigma_<i>` and laser length `laser_<i>` where those columns exist,
 /// then the AHRS angles. A column whose channel the robot cannot have (a swivel angle
 /// of a point anchor, a laser without `[cable.laser]`) is an error naming it.
-pub fn dataset_channels(
-    robot: &Robot,
-    data: &Dataset,
-) -> Result<Vec<Box<dyn Channel>>, Error> {
+pub fn dataset_channels(robot: &Robot, data: &Dataset) -> Result<Vec<Box<dyn Channel>>, Error> {
     let mut out: Vec<Box<dyn Channel>> = Vec::new();
     for c in robot.cables() {
         let cable = c.index;

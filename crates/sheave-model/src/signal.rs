@@ -49,8 +49,11 @@ pub enum Signal {
     Segment,
 }
 
+/// A signal family: the column prefix and the constructor from an index.
+type Family = (&'static str, fn(usize) -> Signal);
+
 /// The prefixes of the per-cable signals, with their constructors.
-const CABLE_SIGNALS: [(&str, fn(usize) -> Signal); 4] = [
+const CABLE_SIGNALS: [Family; 4] = [
     ("l_", Signal::Length),
     ("sigma_", Signal::Swivel),
     ("tau_", Signal::Tension),
@@ -58,8 +61,7 @@ const CABLE_SIGNALS: [(&str, fn(usize) -> Signal); 4] = [
 ];
 
 /// The prefixes of the pose signals, with their constructors.
-const POSE_SIGNALS: [(&str, fn(usize) -> Signal); 2] =
-    [("gt_", Signal::Truth), ("cmd_", Signal::Command)];
+const POSE_SIGNALS: [Family; 2] = [("gt_", Signal::Truth), ("cmd_", Signal::Command)];
 
 impl Signal {
     /// The AHRS signals `roll`, `pitch`, `yaw`, in pose-vector order.
@@ -241,7 +243,9 @@ mod tests {
         }
         assert_eq!(Signal::Command(3).column(), "cmd_roll");
         assert_eq!(Signal::Truth(0).column(), "gt_x");
-        for bad in ["", "T", "l_", "l_-1", "l_+1", "tau_1x", "gt_", "cmd_t", "rolls", "laser"] {
+        for bad in [
+            "", "T", "l_", "l_-1", "l_+1", "tau_1x", "gt_", "cmd_t", "rolls", "laser",
+        ] {
             assert_eq!(Signal::parse(bad), None, "{bad}");
         }
         assert_eq!(Signal::Laser(4).cable(), Some(4));

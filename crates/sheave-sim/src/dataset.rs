@@ -154,7 +154,10 @@ impl Layout {
         let mut next = || vals.next().flatten();
         let t = next().unwrap_or(f64::NAN);
         let mut per_cable = |flags: &[bool]| -> Vec<Option<f64>> {
-            flags.iter().map(|&f| if f { next() } else { None }).collect()
+            flags
+                .iter()
+                .map(|&f| if f { next() } else { None })
+                .collect()
         };
         let lengths = per_cable(&self.has.l);
         let swivels = per_cable(&self.has.sigma);

@@ -22,12 +22,12 @@ pub mod trajectory;
 pub use sheave_effects::{catenary, effects, envelope, scenario};
 
 pub use dataset::{HomingTruth, Layout, Sample, Truth};
-/// The dataset the simulator produces: the one columnar dataset of `sheave-model`.
-pub use sheave_model::Dataset;
 pub use error::{SimError, StaticsError};
 pub use sanity::{SanityLimits, SanityReport};
 pub use scenario::Scenario;
 pub use sheave_effects::{ChannelGroup, Effect, Envelope, Perturbations, Signal};
+/// The dataset the simulator produces: the one columnar dataset of `sheave-model`.
+pub use sheave_model::Dataset;
 pub use simulator::{Simulator, TrueState};
 pub use statics::{CableLaw, Equilibrium, IgsmSolution, Machine, StaticsOptions};
 pub use trajectory::{Step, Trajectory, TrajectorySource};

@@ -5,9 +5,9 @@
 use super::EffectModel;
 use super::params::LATENCY_GROUPS;
 use super::predict::{CableRow, RowEffects};
-use sheave_model::{Dataset, Error, Signal};
 use sheave_effects::ChannelGroup;
 use sheave_model::wrap_angle;
+use sheave_model::{Dataset, Error, Signal};
 
 /// A column resampled at `t + delay` within each segment.
 #[derive(Clone, Debug, PartialEq)]
@@ -51,7 +51,7 @@ fn group_columns(data: &Dataset, g: ChannelGroup) -> Vec<usize> {
 /// (segment ids split a path, not the clock, so a latency shift crosses them).
 pub fn time_runs(data: &Dataset) -> Vec<std::ops::Range<usize>> {
     let n = data.len();
-    let Some(tc) = data.column("t") else {
+    let Some(tc) = data.signal(Signal::Time) else {
         return std::iter::once(0..n).filter(|r| !r.is_empty()).collect();
     };
     let mut out = Vec::new();
@@ -75,7 +75,7 @@ pub fn time_runs(data: &Dataset) -> Vec<std::ops::Range<usize>> {
 /// central difference of its neighbours (with `delay = 0`: the column's time
 /// derivative, free of the sample's own noise).
 pub fn shift_column(data: &Dataset, col: usize, delay: f64, angle: bool) -> (Vec<f64>, Vec<f64>) {
-    let t_col = data.column("t");
+    let t_col = data.signal(Signal::Time);
     let n = data.len();
     let mut values = vec![f64::NAN; n];
     let mut slopes = vec![0.0; n];
@@ -173,7 +173,7 @@ impl EffectModel {
             .iter()
             .map(|c| c.map(|col| shift_column(data, col, 0.0, false).1))
             .collect();
-        let t_col = data.column("t");
+        let t_col = data.signal(Signal::Time);
         let times: Vec<f64> = (0..data.len())
             .map(|r| t_col.map_or(0.0, |c| data.value(r, c)))
             .collect();

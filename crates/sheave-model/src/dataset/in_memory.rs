@@ -15,11 +15,7 @@ impl Dataset {
     /// `t` column; every value finite or NaN (missing); every row time-stamped, with
     /// `t` non-decreasing. Row `r` (0-based) is numbered as line `r + 2` of the CSV
     /// file the same values would make (the header is line 1), so errors read the same.
-    pub fn from_columns(
-        source: &str,
-        columns: &[&str],
-        data: Vec<f64>,
-    ) -> Result<Dataset, Error> {
+    pub fn from_columns(source: &str, columns: &[&str], data: Vec<f64>) -> Result<Dataset, Error> {
         let err = |line: usize, column: Option<&str>, message: String, hint: &str| {
             // Line `r + 2` holds data row `r + 1`; the header (line 1) has no row.
             let row = line.checked_sub(1).filter(|&r| r > 0);
@@ -120,7 +116,10 @@ mod tests {
         let nan = f64::NAN;
         let e = Dataset::from_columns("d", &["t", "l_1"], vec![0.0, 1.0, 0.1, f64::INFINITY])
             .unwrap_err();
-        assert_eq!((e.location.line(), e.location.key()), (Some(3), Some("l_1")));
+        assert_eq!(
+            (e.location.line(), e.location.key()),
+            (Some(3), Some("l_1"))
+        );
         assert!(
             e.to_string()
                 .starts_with("d:3 (row 2), column `l_1`: `inf` is not a finite number"),

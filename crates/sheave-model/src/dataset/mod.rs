@@ -79,13 +79,7 @@ impl Dataset {
     }
 
     /// An error about (row, column), located in the file.
-    pub fn error_at(
-        &self,
-        row: usize,
-        col: Option<usize>,
-        message: String,
-        hint: &str,
-    ) -> Error {
+    pub fn error_at(&self, row: usize, col: Option<usize>, message: String, hint: &str) -> Error {
         Error::new(
             Location::table(
                 self.source.clone(),

@@ -30,7 +30,10 @@ impl Dataset {
                 "give one value per column (None for a missing one)",
             ));
         }
-        if let Some(k) = values.iter().position(|v| v.is_some_and(|x| !x.is_finite())) {
+        if let Some(k) = values
+            .iter()
+            .position(|v| v.is_some_and(|x| !x.is_finite()))
+        {
             return Err(err(
                 Some(&self.columns[k]),
                 format!("the value {} is not finite", values[k].unwrap_or(f64::NAN)),
@@ -131,9 +134,10 @@ mod tests {
     use crate::Location;
 
     fn built() -> Dataset {
-        let mut d = Dataset::from_columns("sim", &["t", "l_1", "tau_1", "segment"], Vec::new())
+        let mut d =
+            Dataset::from_columns("sim", &["t", "l_1", "tau_1", "segment"], Vec::new()).unwrap();
+        d.push_row(&[Some(0.0), Some(1.5), None, Some(0.0)])
             .unwrap();
-        d.push_row(&[Some(0.0), Some(1.5), None, Some(0.0)]).unwrap();
         d.push_row(&[Some(0.1), Some(0.1 + 0.2), Some(40.25), Some(-3.0)])
             .unwrap();
         d

@@ -3,10 +3,10 @@
 
 use super::{Simulator, check_memory};
 use crate::dataset::Layout;
-use sheave_model::Dataset;
 use crate::error::{SimError, StaticsError};
 use crate::statics::{IgsmSolution, Machine, forward_statics, inverse_geometrico_static};
 use crate::trajectory::Step;
+use sheave_model::Dataset;
 use sheave_model::{Pose, PoseVector, Robot, RobotClass};
 
 impl Simulator {
@@ -150,9 +150,9 @@ impl Simulator {
             self.command_pose(&s.pose).map_err(at)?;
             if s.record {
                 let sample = self.measure(s.segment);
-                layout.push(&mut ds, &sample).map_err(|e| {
-                    SimError::new(e.location.to_string(), e.message, e.hint)
-                })?;
+                layout
+                    .push(&mut ds, &sample)
+                    .map_err(|e| SimError::new(e.location.to_string(), e.message, e.hint))?;
             }
             if k % 1024 == 0 || k + 1 == total {
                 progress(k + 1, total);

@@ -62,9 +62,8 @@ pub(super) fn read_csv_poses(
         })?
         .clone();
     let col = |name: &str| headers.iter().position(|h| h == name);
-    let names = ["x", "y", "z", "roll", "pitch", "yaw"];
     let mut idx = [0usize; 6];
-    for (k, n) in names.iter().enumerate() {
+    for (k, n) in sheave_model::COORDINATE_NAMES.iter().enumerate() {
         idx[k] = col(n).ok_or_else(|| {
             SimError::new(
                 format!("{file}:1"),
@@ -123,7 +122,7 @@ pub(super) fn read_csv_poses(
         };
         let mut pose = PoseVector::zeros();
         for k in 0..6 {
-            pose[k] = num(idx[k], names[k])?;
+            pose[k] = num(idx[k], sheave_model::COORDINATE_NAMES[k])?;
         }
         let t = match tcol {
             Some(c) => num(c, "t")?,
