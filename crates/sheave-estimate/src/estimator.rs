@@ -136,7 +136,7 @@ pub struct SampleEstimate {
 /// let truth = Pose::new(0.1, -0.05, 1.4, 0.02, -0.01, 0.05);
 /// let z = robot.cable_lengths(&truth).unwrap();
 /// // Tolerances T_i far below the noise-free residuals, so criterion 4 does not stop early.
-/// let report = est.solve_one(&z, &[1e6; 6], &[1e-9; 6], &robot.home.to_vector());
+/// let report = est.solve_one(&z, &[1e6; 6], &[1e-9; 6], &robot.home().to_vector());
 /// assert!(report.status.converged());
 /// assert!((Pose::from_vector(&report.pose).position - truth.position).norm() < 1e-6);
 /// ```

@@ -10,7 +10,7 @@
 //! let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../robots/ipanema3.toml");
 //! let robot = Robot::load(path).unwrap();
 //! // No fallback tensions are needed where a feasible distribution exists.
-//! let s = PoseStatics::at(&robot, &robot.home, |_| Ok(vec![0.0; 8])).unwrap();
+//! let s = PoseStatics::at(&robot, robot.home(), |_| Ok(vec![0.0; 8])).unwrap();
 //! assert!(s.tensions.is_some());
 //! assert!(s.stiffness.unwrap().smallest > 0.0);
 //! assert!(s.warnings.is_empty());

@@ -9,7 +9,7 @@
 //! let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
 //! let robot = Robot::load(format!("{dir}/robots/irma4u.toml")).unwrap();
 //! let model = EffectModel::load(&robot, format!("{dir}/models/scenarios/irma4u-homing-offset.toml")).unwrap();
-//! let ch = EffectChanges::at(&robot, &model, &robot.home, 0.0).unwrap();
+//! let ch = EffectChanges::at(&robot, &model, robot.home(), 0.0).unwrap();
 //! assert!(ch.readings.iter().any(|r| r.change() != 0.0));
 //! ```
 
