@@ -116,7 +116,7 @@ struct SpecOut<'a> {
 impl ChannelSet {
     /// `true` when a channel of the set reads the dataset column `column` (its
     /// measurement or its error model's auxiliary column): the columns beyond the
-    /// [`Signal`](sheave_model::Signal)s that a dataset for this set may hold
+    /// [`Signal`]s that a dataset for this set may hold
     /// ([`Dataset::check_columns`](sheave_model::Dataset::check_columns)).
     pub fn reads_column(&self, column: &str) -> bool {
         self.specs.iter().any(|s| {
