@@ -252,8 +252,7 @@ fn simulate(rig: &Rig, effects: Effects, label: &str) -> (sheave_estimate::Datas
         unstretched_lengths: Some(h.unstretched_lengths.clone()),
         encoder_lengths: Some(h.encoder_lengths.clone()),
     };
-    let data = sheave_experiments::convert::to_estimate(&ds, label).unwrap();
-    (data, sc)
+    (ds, sc)
 }
 
 /// One estimation of a run: mean errors and, per sample, the estimate's error as a
@@ -319,7 +318,7 @@ fn estimate(
     let keep = &res[..res.len() - TAIL];
     let s = Summary::of(keep);
     assert_eq!(s.converged, 1.0, "{}: {:?}", rig.name, s.failures);
-    let gt = data.pose_columns("gt_").unwrap();
+    let gt = data.pose_columns(sheave_model::Signal::Truth).unwrap();
     let (mut dp, mut dr) = (Vec::new(), Vec::new());
     for (row, e) in keep.iter().enumerate() {
         let g = PoseVector::from_fn(|k, _| match &prepared {

@@ -37,8 +37,7 @@ use sheave_estimate::{
     AnySolver, Channel, ChannelSet, ChannelSpec, Estimator, EvalContext, EvalError, GaussNewton,
     LevenbergMarquardt, Status, Termination, Workspace,
 };
-use sheave_model::Error;
-use sheave_model::{PointAnchor, Pose, PoseFrame, PoseVector, Robot};
+use sheave_model::{Error, PointAnchor, Pose, PoseFrame, PoseVector, Robot, Signal};
 
 /// Which cable-length model the FK and the IK use.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -76,7 +75,7 @@ impl Channel for StraightLineLength {
         format!("l_std_{}", self.cable)
     }
     fn measurement_column(&self) -> String {
-        format!("l_{}", self.cable)
+        Signal::Length(self.cable).column()
     }
     fn check(&self, robot: &Robot) -> Result<(), Error> {
         sheave_estimate::channel::check_cable(robot, self.cable, "straight_line_length")

@@ -3,14 +3,15 @@
 
 use crate::fit::{Bins, Fit, bin_peaks, fit_inverse, fit_linear, fit_polynomial, kde_weights};
 use serde::Serialize;
+use sheave_estimate::Dataset;
 use sheave_estimate::channel::{
     AhrsPitch, AhrsRoll, AhrsYaw, Builtin, CableLength, Channel, EvalContext, LaserLength,
     ResidualKind, SwivelAngle,
 };
 use sheave_estimate::channel_set::PLAUSIBLE_ERROR;
 use sheave_estimate::error_model::{Constant, ErrorModel, Inverse, Linear, Polynomial};
-use sheave_estimate::{Dataset, DatasetError};
-use sheave_model::{Error, PoseVector, Robot, wrap_angle};
+use sheave_model::{Error, Location, Signal};
+use sheave_model::{PoseVector, Robot, wrap_angle};
 use std::sync::Arc;
 
 /// What a channel measures.
@@ -86,10 +87,7 @@ pub struct ErrorSamples {
 /// swivel angle `sigma_<i>` and laser length `laser_<i>` where those columns exist,
 /// then the AHRS angles. A column whose channel the robot cannot have (a swivel angle
 /// of a point anchor, a laser without `[cable.laser]`) is an error naming it.
-pub fn dataset_channels(
-    robot: &Robot,
-    data: &Dataset,
-) -> Result<Vec<Box<dyn Channel>>, DatasetError> {
+pub fn dataset_channels(robot: &Robot, data: &Dataset) -> Result<Vec<Box<dyn Channel>>, Error> {
     let mut out: Vec<Box<dyn Channel>> = Vec::new();
     for c in robot.cables() {
         let cable = c.index;
@@ -121,14 +119,7 @@ pub fn dataset_channels(
             // The channel's check says what the robot lacks and how to fix it; the
             // dataset's column is where the channel came from.
             let col = ch.measurement_column();
-            return Err(DatasetError {
-                file: data.source().to_string(),
-                line: 1,
-                row: None,
-                column: Some(col),
-                message: e.message,
-                hint: e.hint,
-            });
+            return Err(e.at(Location::table(data.source(), 1, None, Some(col))));
         }
     }
     Ok(out)
@@ -142,7 +133,7 @@ pub fn error_samples(
     robot: &Robot,
     data: &Dataset,
     rows: &[usize],
-) -> Result<Vec<ErrorSamples>, DatasetError> {
+) -> Result<Vec<ErrorSamples>, Error> {
     channel_error_samples(robot, data, rows, dataset_channels(robot, data)?)
 }
 
@@ -155,10 +146,10 @@ pub fn channel_error_samples(
     data: &Dataset,
     rows: &[usize],
     channels: Vec<Box<dyn Channel>>,
-) -> Result<Vec<ErrorSamples>, DatasetError> {
-    let gt = data.pose_columns("gt_").ok_or_else(|| {
+) -> Result<Vec<ErrorSamples>, Error> {
+    let gt = data.pose_columns(Signal::Truth).ok_or_else(|| {
         data.missing_column(
-            "gt_x",
+            &Signal::Truth(0).column(),
             "error identification (Eq. 11 needs the ground-truth pose gt_x ... gt_yaw)",
         )
     })?;

@@ -11,12 +11,14 @@
 //! - [`signal`]: the dataset signals (what a log's column holds) and channel groups.
 //! - [`tension_law`]: the four forms of a function of cable tension, shared by the
 //!   simulator's noise envelopes and the estimator's error models.
+//! - [`dataset`]: the one columnar dataset (CSV reader, in-memory builder, writer).
 //! - [`interference`]: the closest approach of every pair of cables at a pose.
 //! - [`jacobian_check`]: analytic derivatives against central finite differences.
 
 #![deny(missing_docs)]
 
 pub mod cable;
+pub mod dataset;
 pub mod description;
 pub mod error;
 pub mod interference;
@@ -27,6 +29,7 @@ pub mod signal;
 pub mod tension_law;
 
 pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
+pub use dataset::Dataset;
 pub use error::{Error, Location};
 pub use interference::{CABLE_CLEARANCE, CablePair, CableSegment};
 pub use pose::{

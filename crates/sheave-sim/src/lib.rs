@@ -21,11 +21,13 @@ pub mod trajectory;
 // estimator; the simulator re-exports it under its historical paths.
 pub use sheave_effects::{catenary, effects, envelope, scenario};
 
-pub use dataset::{Dataset, HomingTruth, Sample, Truth};
+pub use dataset::{HomingTruth, Layout, Sample, Truth};
 pub use error::StaticsError;
 pub use sanity::{SanityLimits, SanityReport};
 pub use scenario::Scenario;
 pub use sheave_effects::{ChannelGroup, Effect, Envelope, Perturbations, Signal};
+/// The dataset the simulator produces: the one columnar dataset of `sheave-model`.
+pub use sheave_model::Dataset;
 pub use simulator::{Simulator, TrueState};
 pub use statics::{CableLaw, Equilibrium, IgsmSolution, Machine, StaticsOptions};
 pub use trajectory::{Step, Trajectory, TrajectorySource};

@@ -5,9 +5,9 @@
 use super::EffectModel;
 use super::params::LATENCY_GROUPS;
 use super::predict::{CableRow, RowEffects};
-use crate::dataset::{Dataset, DatasetError};
 use sheave_effects::ChannelGroup;
 use sheave_model::wrap_angle;
+use sheave_model::{Dataset, Error, Signal};
 
 /// A column resampled at `t + delay` within each segment.
 #[derive(Clone, Debug, PartialEq)]
@@ -32,25 +32,17 @@ pub struct Prepared {
 }
 
 fn is_angle(name: &str) -> bool {
-    name.starts_with("sigma_")
-        || matches!(
-            name,
-            "roll" | "pitch" | "yaw" | "gt_roll" | "gt_pitch" | "gt_yaw"
-        )
+    matches!(
+        Signal::parse(name),
+        Some(Signal::Swivel(_) | Signal::Roll | Signal::Pitch | Signal::Yaw | Signal::Truth(3..))
+    )
 }
 
 fn group_columns(data: &Dataset, g: ChannelGroup) -> Vec<usize> {
     data.columns()
         .iter()
         .enumerate()
-        .filter(|(_, c)| match g {
-            ChannelGroup::Length => c.starts_with("l_"),
-            ChannelGroup::Swivel => c.starts_with("sigma_"),
-            ChannelGroup::Tension => c.starts_with("tau_"),
-            ChannelGroup::Laser => c.starts_with("laser_"),
-            ChannelGroup::Ahrs => matches!(c.as_str(), "roll" | "pitch" | "yaw"),
-            ChannelGroup::Truth => c.starts_with("gt_"),
-        })
+        .filter(|(_, c)| Signal::parse(c).and_then(|s| s.group()) == Some(g))
         .map(|(k, _)| k)
         .collect()
 }
@@ -59,7 +51,7 @@ fn group_columns(data: &Dataset, g: ChannelGroup) -> Vec<usize> {
 /// (segment ids split a path, not the clock, so a latency shift crosses them).
 pub fn time_runs(data: &Dataset) -> Vec<std::ops::Range<usize>> {
     let n = data.len();
-    let Some(tc) = data.column("t") else {
+    let Some(tc) = data.signal(Signal::Time) else {
         return std::iter::once(0..n).filter(|r| !r.is_empty()).collect();
     };
     let mut out = Vec::new();
@@ -83,7 +75,7 @@ pub fn time_runs(data: &Dataset) -> Vec<std::ops::Range<usize>> {
 /// central difference of its neighbours (with `delay = 0`: the column's time
 /// derivative, free of the sample's own noise).
 pub fn shift_column(data: &Dataset, col: usize, delay: f64, angle: bool) -> (Vec<f64>, Vec<f64>) {
-    let t_col = data.column("t");
+    let t_col = data.signal(Signal::Time);
     let n = data.len();
     let mut values = vec![f64::NAN; n];
     let mut slopes = vec![0.0; n];
@@ -142,7 +134,7 @@ impl EffectModel {
     /// needs must exist (a missing one is an error naming it); a missing, non-finite
     /// or non-positive cell makes that sample's corrections for that cable follow the
     /// slack rule of `docs/effects.md` and is counted.
-    pub fn prepare(&self, data: &Dataset) -> Result<Prepared, DatasetError> {
+    pub fn prepare(&self, data: &Dataset) -> Result<Prepared, Error> {
         let n = self.robot.cable_count();
         let p = &self.params;
         let mut shifted = Vec::new();
@@ -167,7 +159,7 @@ impl EffectModel {
         let uses = self.uses_tensions();
         let mut tau_cols = vec![None; n];
         for (k, c) in self.robot.cables().iter().enumerate() {
-            let name = format!("tau_{}", c.index);
+            let name = Signal::Tension(c.index).column();
             tau_cols[k] = data.column(&name);
             if uses && tau_cols[k].is_none() {
                 return Err(data.missing_column(
@@ -181,7 +173,7 @@ impl EffectModel {
             .iter()
             .map(|c| c.map(|col| shift_column(data, col, 0.0, false).1))
             .collect();
-        let t_col = data.column("t");
+        let t_col = data.signal(Signal::Time);
         let times: Vec<f64> = (0..data.len())
             .map(|r| t_col.map_or(0.0, |c| data.value(r, c)))
             .collect();
