@@ -102,7 +102,7 @@ impl FrameAnchor {
     /// Evaluates the cable from this anchor to the world point `a`.
     ///
     /// `cable` is only used to label errors.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
         match self {
             FrameAnchor::SwivelPulley(p) => p.evaluate(a, cable),
@@ -153,7 +153,7 @@ impl CableState {
 
 impl SwivelPulley {
     /// Evaluates the pulley model for the platform anchor at world point `a`.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
         let rho = a - self.d;
         let ri = self.i.dot(&rho);

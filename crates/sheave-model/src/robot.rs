@@ -265,7 +265,7 @@ impl Robot {
 impl Cable {
     /// Evaluates this cable at a pose frame; also returns the rotated platform-anchor
     /// offset `R a'` that pose-Jacobian rows need (see [`PoseFrame::point_gradient_row`]).
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, frame: &PoseFrame) -> Result<(CableState, Vector3<f64>), GeometryError> {
         let (a, offset) = frame.point(&self.platform_anchor);
         self.anchor.evaluate(&a, self.index).map(|s| (s, offset))
