@@ -38,11 +38,13 @@ impl Normal {
         problem: &mut P,
         x: &PoseVector,
     ) -> Result<(), EvalError> {
-        self.h = [0.0; 21];
-        self.g = [0.0; 6];
-        self.cost = 0.0;
-        self.within_tolerance = true;
-        let n = &mut *self;
+        // The sums live in locals, written to `self` once at the end: with `self` as
+        // the accumulator, the optimiser kept a copy of each sum on the stack and also
+        // stored it to `self` after every row (two stores per entry and row).
+        let mut h = [0.0; 21];
+        let mut g = [0.0; 6];
+        let mut cost = 0.0;
+        let mut within_tolerance = true;
         problem.evaluate(x, |r: Residual| {
             let j = &r.row;
             let wj: [f64; 6] = std::array::from_fn(|a| r.weight * j[a]);
@@ -51,24 +53,27 @@ impl Normal {
                 // block alone: 9 entries instead of 27.
                 for a in 3..6 {
                     for b in a..6 {
-                        n.h[packed(a, b)] += wj[a] * j[b];
+                        h[packed(a, b)] += wj[a] * j[b];
                     }
-                    n.g[a] += wj[a] * r.value;
+                    g[a] += wj[a] * r.value;
                 }
             } else {
                 unroll6!(a => {
                     for b in a..6 {
-                        n.h[packed(a, b)] += wj[a] * j[b];
+                        h[packed(a, b)] += wj[a] * j[b];
                     }
-                    n.g[a] += wj[a] * r.value;
+                    g[a] += wj[a] * r.value;
                 });
             }
             // The 1/2 is applied once at the end: halving is exact, so the sum is the
             // same bit for bit.
-            n.cost += r.weight * r.value * r.value;
-            n.within_tolerance &= r.value.abs() <= r.tolerance;
+            cost += r.weight * r.value * r.value;
+            within_tolerance &= r.value.abs() <= r.tolerance;
         })?;
-        self.cost *= 0.5;
+        self.h = h;
+        self.g = g;
+        self.cost = cost * 0.5;
+        self.within_tolerance = within_tolerance;
         // `v * 0` is 0 for a finite `v` and NaN otherwise, so one sum tests the 13 values
         // below. The diagonal of `H` stands for all of it: an entry, weight or Jacobian
         // entry that is infinite or NaN makes a diagonal entry infinite or NaN (a zero
