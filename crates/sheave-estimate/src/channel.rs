@@ -82,12 +82,27 @@ impl<'a> EvalContext<'a> {
     #[inline]
     pub fn cable(&mut self, index: usize) -> Result<CableView<'_>, GeometryError> {
         let k = index - 1;
-        // The first channel of a cable evaluates it (out of line, it is large); the
-        // others read the cache, inlined into the caller.
-        if self.cache[k].is_none() {
-            self.fill(k)?;
+        // A cached cable (every channel of a cable but the first) is read inlined in
+        // the caller; the two indexings below share one bounds check and one test of
+        // the slot. The first channel of a cable evaluates it out of line (it is large).
+        if self.cache[k].is_some() {
+            let Some((state, offset)) = &self.cache[k] else {
+                unreachable!("tested above")
+            };
+            return Ok(CableView {
+                state,
+                offset,
+                frame: &self.frame,
+            });
         }
-        let Some((state, offset)) = &self.cache[k] else {
+        self.fill(k)
+    }
+
+    #[inline(never)]
+    fn fill(&mut self, k: usize) -> Result<CableView<'_>, GeometryError> {
+        let slot = &mut self.cache[k];
+        *slot = Some(self.robot.cables[k].evaluate(&self.frame)?);
+        let Some((state, offset)) = slot else {
             unreachable!("filled above")
         };
         Ok(CableView {
@@ -95,12 +110,6 @@ impl<'a> EvalContext<'a> {
             offset,
             frame: &self.frame,
         })
-    }
-
-    #[inline(never)]
-    fn fill(&mut self, k: usize) -> Result<(), GeometryError> {
-        self.cache[k] = Some(self.robot.cables[k].evaluate(&self.frame)?);
-        Ok(())
     }
 
     /// Pose-Jacobian row of a scalar of the platform point with offset `offset`.

@@ -161,7 +161,9 @@ impl SwivelPulley {
         let h = self.k.dot(&rho);
         // A plain root: hypot's overflow protection is not needed at robot scales.
         let s = (ri * ri + rj * rj).sqrt();
-        if !(s.is_finite() && h.is_finite()) {
+        // `v - v` is 0 for a finite `v` and NaN otherwise: one comparison tests both
+        // (the same test as `is_finite` on each, in fewer instructions).
+        if (s - s) + (h - h) != 0.0 {
             return Err(GeometryError::NonFinite { cable });
         }
         if s < AXIS_EPS {
