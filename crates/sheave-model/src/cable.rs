@@ -338,4 +338,26 @@ mod tests {
             Err(GeometryError::NonFinite { .. })
         ));
     }
+
+    #[test]
+    fn every_non_finite_coordinate_is_reported() {
+        // The finiteness test is one comparison of `(s - s) + (h - h)` with 0: an
+        // infinity or NaN in any coordinate, of either sign, reaches `s` or `h`.
+        let p = oracle_pulley();
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for k in 0..3 {
+                let mut a = Vector3::new(0.5, 0.3, -0.7);
+                a[k] = bad;
+                assert!(
+                    matches!(
+                        p.evaluate(&a, 4),
+                        Err(GeometryError::NonFinite { cable: 4 })
+                    ),
+                    "{a:?}"
+                );
+            }
+        }
+        // Large finite coordinates are not mistaken for non-finite ones.
+        assert!(p.evaluate(&Vector3::new(1e150, -1e150, 1e150), 1).is_ok());
+    }
 }
