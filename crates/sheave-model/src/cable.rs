@@ -161,9 +161,9 @@ impl SwivelPulley {
         let h = self.k.dot(&rho);
         // A plain root: hypot's overflow protection is not needed at robot scales.
         let s = (ri * ri + rj * rj).sqrt();
-        // `v - v` is 0 for a finite `v` and NaN otherwise: one comparison tests both
+        // `v * 0` is 0 for a finite `v` and NaN otherwise: one comparison tests both
         // (the same test as `is_finite` on each, in fewer instructions).
-        if (s - s) + (h - h) != 0.0 {
+        if s * 0.0 + h * 0.0 != 0.0 {
             return Err(GeometryError::NonFinite { cable });
         }
         if s < AXIS_EPS {
@@ -341,7 +341,7 @@ mod tests {
 
     #[test]
     fn every_non_finite_coordinate_is_reported() {
-        // The finiteness test is one comparison of `(s - s) + (h - h)` with 0: an
+        // The finiteness test is one comparison of `s * 0 + h * 0` with 0: an
         // infinity or NaN in any coordinate, of either sign, reaches `s` or `h`.
         let p = oracle_pulley();
         for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
