@@ -84,7 +84,8 @@ impl<'a> EvalContext<'a> {
         let k = index - 1;
         // A cached cable (every channel of a cable but the first) is read inlined in
         // the caller; the two indexings below share one bounds check and one test of
-        // the slot. The first channel of a cable evaluates it out of line (it is large).
+        // the slot. The first channel of a cable evaluates it out of line (it is large;
+        // docs/estimation.md, "Performance").
         if self.cache[k].is_some() {
             let Some((state, offset)) = &self.cache[k] else {
                 unreachable!("tested above")

@@ -153,6 +153,8 @@ impl CableState {
 
 impl SwivelPulley {
     /// Evaluates the pulley model for the platform anchor at world point `a`.
+    // Always inlined, so the state is built in the caller's cache slot rather than
+    // copied there (docs/estimation.md, "Performance").
     #[inline(always)]
     pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
         let rho = a - self.d;

@@ -40,7 +40,8 @@ impl Normal {
     ) -> Result<(), EvalError> {
         // The sums live in locals, written to `self` once at the end: with `self` as
         // the accumulator, the optimiser kept a copy of each sum on the stack and also
-        // stored it to `self` after every row (two stores per entry and row).
+        // stored it to `self` after every row (two stores per entry and row;
+        // docs/estimation.md, "Performance").
         let mut h = [0.0; 21];
         let mut g = [0.0; 6];
         let mut cost = 0.0;
