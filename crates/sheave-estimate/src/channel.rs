@@ -79,15 +79,48 @@ impl<'a> EvalContext<'a> {
     }
 
     /// State of cable `index` (1-based), computed on first use, read in place.
+    ///
+    /// An index the robot does not have (0, or above its cable count) is
+    /// [`GeometryError::NoSuchCable`], never a panic: a channel's `check` should refuse
+    /// it at load, and one that does not still cannot crash a solve.
     #[inline]
     pub fn cable(&mut self, index: usize) -> Result<CableView<'_>, GeometryError> {
-        let k = index - 1;
-        // The first channel of a cable evaluates it (out of line, it is large); the
-        // others read the cache, inlined into the caller.
-        if self.cache[k].is_none() {
-            self.fill(k)?;
+        let k = index.wrapping_sub(1);
+        if k >= self.cache.len() {
+            return Err(GeometryError::NoSuchCable {
+                cable: index,
+                count: self.robot.cable_count(),
+            });
         }
-        let Some((state, offset)) = &self.cache[k] else {
+        // A cached cable (every channel of a cable but the first) is read inlined in
+        // the caller; the two indexings below share one bounds check and one test of
+        // the slot. The first channel of a cable evaluates it out of line (it is large;
+        // docs/estimation.md, "Performance").
+        if self.cache[k].is_some() {
+            let Some((state, offset)) = &self.cache[k] else {
+                unreachable!("tested above")
+            };
+            return Ok(CableView {
+                state,
+                offset,
+                frame: &self.frame,
+            });
+        }
+        self.fill(k)
+    }
+
+    #[inline(never)]
+    fn fill(&mut self, k: usize) -> Result<CableView<'_>, GeometryError> {
+        let Some(cable) = self.robot.cables().get(k) else {
+            // A cache with more slots than the robot has cables.
+            return Err(GeometryError::NoSuchCable {
+                cable: k + 1,
+                count: self.robot.cable_count(),
+            });
+        };
+        let slot = &mut self.cache[k];
+        *slot = Some(cable.evaluate(&self.frame)?);
+        let Some((state, offset)) = slot else {
             unreachable!("filled above")
         };
         Ok(CableView {
@@ -95,12 +128,6 @@ impl<'a> EvalContext<'a> {
             offset,
             frame: &self.frame,
         })
-    }
-
-    #[inline(never)]
-    fn fill(&mut self, k: usize) -> Result<(), GeometryError> {
-        self.cache[k] = Some(self.robot.cables()[k].evaluate(&self.frame)?);
-        Ok(())
     }
 
     /// Pose-Jacobian row of a scalar of the platform point with offset `offset`.
@@ -436,3 +463,49 @@ ahrs_channel!(
     2,
     "AHRS yaw (column `yaw`): the platform's yaw angle."
 );
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A channel asking for cable 0, or one past the last, gets a typed error, not a
+    /// panic (the index is 1-based; a user channel may get it wrong).
+    #[test]
+    fn a_cable_the_robot_lacks_is_an_error_not_a_panic() {
+        let robot = Robot::load(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../robots/irma4u.toml"
+        ))
+        .unwrap();
+        let n = robot.cable_count();
+        let x = robot.home().to_vector();
+        let mut cache = vec![None; n];
+        let mut ctx = EvalContext::new(&robot, &x, &mut cache);
+        for bad in [0, n + 1, usize::MAX] {
+            let e = ctx.cable(bad).map(|_| ()).unwrap_err();
+            assert_eq!(
+                e,
+                GeometryError::NoSuchCable {
+                    cable: bad,
+                    count: n
+                }
+            );
+            assert!(
+                e.to_string().contains(&format!("cables are 1 to {n}")),
+                "{e}"
+            );
+        }
+        assert!(ctx.cable(n).is_ok() && ctx.cable(1).is_ok());
+        // A cache longer than the robot's cables.
+        let mut long = vec![None; n + 2];
+        let mut ctx = EvalContext::new(&robot, &x, &mut long);
+        let e = ctx.cable(n + 1).map(|_| ()).unwrap_err();
+        assert_eq!(
+            e,
+            GeometryError::NoSuchCable {
+                cable: n + 1,
+                count: n
+            }
+        );
+    }
+}

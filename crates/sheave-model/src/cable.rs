@@ -42,6 +42,15 @@ pub enum GeometryError {
         /// Cable index (1-based).
         cable: usize,
     },
+    /// A cable index the robot does not have (0, or above its cable count) was asked
+    /// for, e.g. by a user channel that skipped its `check`.
+    #[error("cable {cable} does not exist: the robot's cables are 1 to {count}")]
+    NoSuchCable {
+        /// The index asked for.
+        cable: usize,
+        /// The robot's cable count.
+        count: usize,
+    },
 }
 
 /// Below this distance from the swivel axis (m) the swivel angle is treated as undefined.
@@ -102,7 +111,7 @@ impl FrameAnchor {
     /// Evaluates the cable from this anchor to the world point `a`.
     ///
     /// `cable` is only used to label errors.
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
         match self {
             FrameAnchor::SwivelPulley(p) => p.evaluate(a, cable),
@@ -153,7 +162,9 @@ impl CableState {
 
 impl SwivelPulley {
     /// Evaluates the pulley model for the platform anchor at world point `a`.
-    #[inline]
+    // Always inlined, so the state is built in the caller's cache slot rather than
+    // copied there (docs/estimation.md, "Performance").
+    #[inline(always)]
     pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
         let rho = a - self.d;
         let ri = self.i.dot(&rho);
@@ -161,7 +172,9 @@ impl SwivelPulley {
         let h = self.k.dot(&rho);
         // A plain root: hypot's overflow protection is not needed at robot scales.
         let s = (ri * ri + rj * rj).sqrt();
-        if !(s.is_finite() && h.is_finite()) {
+        // `v * 0` is 0 for a finite `v` and NaN otherwise: one comparison tests both
+        // (the same test as `is_finite` on each, in fewer instructions).
+        if s * 0.0 + h * 0.0 != 0.0 {
             return Err(GeometryError::NonFinite { cable });
         }
         if s < AXIS_EPS {
@@ -335,5 +348,27 @@ mod tests {
             p.evaluate(&Vector3::new(f64::NAN, 0.0, 0.01), 2),
             Err(GeometryError::NonFinite { .. })
         ));
+    }
+
+    #[test]
+    fn every_non_finite_coordinate_is_reported() {
+        // The finiteness test is one comparison of `s * 0 + h * 0` with 0: an
+        // infinity or NaN in any coordinate, of either sign, reaches `s` or `h`.
+        let p = oracle_pulley();
+        for bad in [f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+            for k in 0..3 {
+                let mut a = Vector3::new(0.5, 0.3, -0.7);
+                a[k] = bad;
+                assert!(
+                    matches!(
+                        p.evaluate(&a, 4),
+                        Err(GeometryError::NonFinite { cable: 4 })
+                    ),
+                    "{a:?}"
+                );
+            }
+        }
+        // Large finite coordinates are not mistaken for non-finite ones.
+        assert!(p.evaluate(&Vector3::new(1e150, -1e150, 1e150), 1).is_ok());
     }
 }
