@@ -240,17 +240,7 @@ fn run(args: &Args) -> Result<(), String> {
         .unwrap_or(1);
 
     if args.json {
-        let acc = |f: &Figures| {
-            json!({
-                "median_ns": f.median_ns, "p10_ns": f.p10_ns, "p90_ns": f.p90_ns,
-                "iter_mean": f.iter_mean, "evals_mean": f.evals_mean, "converged": f.converged,
-                "pos_err_mean": f.pos_err.0, "pos_err_max": f.pos_err.1,
-                "ori_err_mean": f.ori_err.0, "ori_err_max": f.ori_err.1,
-                "opt_pos_mean": f.opt_pos.0, "opt_pos_max": f.opt_pos.1,
-                "opt_ori_mean": f.opt_ori.0, "opt_ori_max": f.opt_ori.1,
-                "statuses": f.statuses,
-            })
-        };
+        let acc = bench::figures_json;
         let cal = |c: &Calibration| {
             json!({
                 "ftol": c.tol, "xtol": c.tol, "gtol": 0.0, "goal_met": c.met,
@@ -318,35 +308,7 @@ fn run(args: &Args) -> Result<(), String> {
         return Ok(());
     }
 
-    let load = |l: Option<f64>| l.map(|v| format!("{v:.2}")).unwrap_or_else(|| "?".into());
-    println!(
-        "sheave bench: {n} samples per robot, {} rounds x {BATCH} solves of each, noise {} x e_i (seed {})",
-        args.rounds, args.noise, args.seed
-    );
-    println!(
-        "starts 1 cm / 0.5 deg from the truth in a random direction; IRMA4U {m} channels ({}), IPAnema 3 {} ({})",
-        irma.model_path.display(),
-        ipa.channels.len(),
-        ipa.model_path.display()
-    );
-    println!(
-        "timed {wall_s:.1} s; load average {} before, {} after, {cpus} CPUs (timings are noisy under load)\n",
-        load(load_before),
-        load(load_after)
-    );
-    println!(
-        "{:<32} {:>9} {:>8} {:>8} {:>5} {:>5} {:>6} {:>9} {:>9} {:>9}",
-        "solver",
-        "median ns",
-        "p10 ns",
-        "p90 ns",
-        "iter",
-        "evals",
-        "conv",
-        "pos err m",
-        "ori err",
-        "to opt m"
-    );
+    let setup = Setup { irma, ipa };
     let rows = [
         &f_gn,
         &f_lm,
@@ -356,31 +318,20 @@ fn run(args: &Args) -> Result<(), String> {
         &f_peer_dyn,
         &f_peer_ipa,
     ];
-    for f in rows {
-        println!(
-            "{:<32} {:>9.0} {:>8.0} {:>8.0} {:>5.2} {:>5.2} {:>5.1}% {:>9.2e} {:>9.2e} {:>9.2e}",
-            f.label,
-            f.median_ns,
-            f.p10_ns,
-            f.p90_ns,
-            f.iter_mean,
-            f.evals_mean,
-            100.0 * f.converged,
-            f.pos_err.0,
-            f.ori_err.0,
-            f.opt_pos.0
-        );
-    }
+    print!(
+        "{}{}",
+        bench::header(&opts, &setup, wall_s, [load_before, load_after]),
+        bench::table(&rows)
+    );
     println!(
         "(pos/ori err: mean against the truth; to opt: mean distance to the least-squares optimum;\n \
          iter: steps for sheave, Jacobian evaluations for the peer; evals: residual evaluations;\n \
          ~LM / ~GN: the peer's tolerance matched to sheave LM's / GN's accuracy)"
     );
-    for f in [&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn, &f_peer_ipa] {
-        let st: Vec<String> = f.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
-        println!("  {} stopped by: {}", f.label.trim(), st.join(", "));
-    }
-    println!();
+    print!(
+        "{}",
+        bench::stops(&[&f_gn, &f_lm, &f_ipa, &f_peer, &f_peer_gn, &f_peer_ipa])
+    );
     println!(
         "speedup vs peer (peer LM ~LM / sheave LM): {speedup:.2}x (target >= {TARGET_SPEEDUP}x: {})",
         if speed_met { "met" } else { "MISSED" }

@@ -19,7 +19,7 @@ mod own;
 pub mod problem;
 pub mod timing;
 
-pub use own::{Own, run as own};
+pub use own::{Own, figures_json, header, run as own, stops, table};
 pub use problem::{Cache, Lowered, PoseBox, Problem, Sample, load, offset_start};
 pub use timing::{
     Figures, Outcome, Runner, counted_evaluations, counted_solves, eval_runner, figures, set_times,

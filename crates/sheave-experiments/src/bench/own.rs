@@ -29,6 +29,97 @@ pub struct Own {
     pub load: [Option<f64>; 2],
 }
 
+/// The first lines of a bench report: the samples and rounds, the starts, and the
+/// conditions of the timed passes (`wall_seconds`, the load average before and after).
+pub fn header(o: &Options, setup: &Setup, wall_seconds: f64, load: [Option<f64>; 2]) -> String {
+    let (irma, ipa) = (&setup.irma, &setup.ipa);
+    let shown = |l: Option<f64>| l.map(|v| format!("{v:.2}")).unwrap_or_else(|| "?".into());
+    let cpus = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "sheave bench: {} samples per robot, {} rounds x {BATCH} solves of each, noise {} x e_i (seed {})",
+        o.samples, o.rounds, o.noise, o.seed
+    );
+    let _ = writeln!(
+        s,
+        "starts 1 cm / 0.5 deg from the truth in a random direction; IRMA4U {} channels ({}), IPAnema 3 {} ({})",
+        irma.channels.len(),
+        irma.model_path.display(),
+        ipa.channels.len(),
+        ipa.model_path.display()
+    );
+    let _ = writeln!(
+        s,
+        "timed {wall_seconds:.1} s; load average {} before, {} after, {cpus} CPUs (timings are noisy under load)\n",
+        shown(load[0]),
+        shown(load[1])
+    );
+    s
+}
+
+/// The table of a bench report: a header line, then a row per solver.
+pub fn table(rows: &[&Figures]) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "{:<32} {:>9} {:>8} {:>8} {:>5} {:>5} {:>6} {:>9} {:>9} {:>9}",
+        "solver",
+        "median ns",
+        "p10 ns",
+        "p90 ns",
+        "iter",
+        "evals",
+        "conv",
+        "pos err m",
+        "ori err",
+        "to opt m"
+    );
+    for f in rows {
+        let _ = writeln!(
+            s,
+            "{:<32} {:>9.0} {:>8.0} {:>8.0} {:>5.2} {:>5.2} {:>5.1}% {:>9.2e} {:>9.2e} {:>9.2e}",
+            f.label,
+            f.median_ns,
+            f.p10_ns,
+            f.p90_ns,
+            f.iter_mean,
+            f.evals_mean,
+            100.0 * f.converged,
+            f.pos_err.0,
+            f.ori_err.0,
+            f.opt_pos.0
+        );
+    }
+    s
+}
+
+/// What stopped each solver's solves, a line per solver, then a blank line.
+pub fn stops(rows: &[&Figures]) -> String {
+    let mut s = String::new();
+    for f in rows {
+        let st: Vec<String> = f.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
+        let _ = writeln!(s, "  {} stopped by: {}", f.label.trim(), st.join(", "));
+    }
+    let _ = writeln!(s);
+    s
+}
+
+/// One solver's figures as JSON (the keys of the bench's `--json` output).
+pub fn figures_json(f: &Figures) -> serde_json::Value {
+    json!({
+        "median_ns": f.median_ns, "p10_ns": f.p10_ns, "p90_ns": f.p90_ns,
+        "iter_mean": f.iter_mean, "evals_mean": f.evals_mean, "converged": f.converged,
+        "pos_err_mean": f.pos_err.0, "pos_err_max": f.pos_err.1,
+        "ori_err_mean": f.ori_err.0, "ori_err_max": f.ori_err.1,
+        "opt_pos_mean": f.opt_pos.0, "opt_pos_max": f.opt_pos.1,
+        "opt_ori_mean": f.opt_ori.0, "opt_ori_max": f.opt_ori.1,
+        "statuses": f.statuses,
+    })
+}
+
 /// Times sheave's solvers as the peer comparison does, without the peer.
 pub fn run(opts: &Options) -> Result<Own, String> {
     let setup = setup(opts)?;
@@ -100,73 +191,16 @@ impl Own {
 
     /// The report as text, ending with the command of the peer comparison.
     pub fn text(&self) -> String {
-        let o = &self.options;
         let (irma, ipa) = (&self.setup.irma, &self.setup.ipa);
-        let load = |l: Option<f64>| l.map(|v| format!("{v:.2}")).unwrap_or_else(|| "?".into());
-        let cpus = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1);
-        let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "sheave bench: {} samples per robot, {} rounds x {BATCH} solves of each, noise {} x e_i (seed {})",
-            o.samples, o.rounds, o.noise, o.seed
-        );
-        let _ = writeln!(
-            s,
-            "starts 1 cm / 0.5 deg from the truth in a random direction; IRMA4U {} channels ({}), IPAnema 3 {} ({})",
-            irma.channels.len(),
-            irma.model_path.display(),
-            ipa.channels.len(),
-            ipa.model_path.display()
-        );
-        let _ = writeln!(
-            s,
-            "timed {:.1} s; load average {} before, {} after, {cpus} CPUs (timings are noisy under load)\n",
-            self.wall_seconds,
-            load(self.load[0]),
-            load(self.load[1])
-        );
-        let _ = writeln!(
-            s,
-            "{:<32} {:>9} {:>8} {:>8} {:>5} {:>5} {:>6} {:>9} {:>9} {:>9}",
-            "solver",
-            "median ns",
-            "p10 ns",
-            "p90 ns",
-            "iter",
-            "evals",
-            "conv",
-            "pos err m",
-            "ori err",
-            "to opt m"
-        );
-        for f in &self.solvers {
-            let _ = writeln!(
-                s,
-                "{:<32} {:>9.0} {:>8.0} {:>8.0} {:>5.2} {:>5.2} {:>5.1}% {:>9.2e} {:>9.2e} {:>9.2e}",
-                f.label,
-                f.median_ns,
-                f.p10_ns,
-                f.p90_ns,
-                f.iter_mean,
-                f.evals_mean,
-                100.0 * f.converged,
-                f.pos_err.0,
-                f.ori_err.0,
-                f.opt_pos.0
-            );
-        }
+        let rows: Vec<&Figures> = self.solvers.iter().collect();
+        let mut s = header(&self.options, &self.setup, self.wall_seconds, self.load);
+        s += &table(&rows);
         let _ = writeln!(
             s,
             "(pos/ori err: mean against the truth; to opt: mean distance to the least-squares optimum;\n \
              iter: steps; evals: residual evaluations)"
         );
-        for f in &self.solvers {
-            let st: Vec<String> = f.statuses.iter().map(|(k, v)| format!("{k} {v}")).collect();
-            let _ = writeln!(s, "  {} stopped by: {}", f.label.trim(), st.join(", "));
-        }
-        let _ = writeln!(s);
+        s += &stops(&rows);
         let met = |ok: bool| if ok { "met" } else { "MISSED" };
         let [over_gn, over_lm, over_ipa] = self.overhead();
         let _ = writeln!(

@@ -86,3 +86,29 @@ pub(super) fn index_columns(
     };
     Ok((index, t_col))
 }
+
+/// The rule for time stamps, shared by every way rows enter a dataset: present, and not
+/// before the previous row's (`last`; minus infinity for the first row). `in_file`
+/// words the error for a CSV file (a missing stamp is an empty cell) rather than rows
+/// in memory. The error is the message and its fix, for the caller to place at its
+/// row's `t` cell.
+pub(super) fn check_time(t: f64, last: f64, in_file: bool) -> Result<(), (String, &'static str)> {
+    if t.is_nan() {
+        let how = if in_file { "empty" } else { "missing" };
+        return Err((
+            format!("the time stamp is {how}"),
+            "give every row a time stamp",
+        ));
+    }
+    if t < last {
+        return Err((
+            format!("time goes backwards ({t} s after {last} s)"),
+            if in_file {
+                "sort the rows by time, or split runs with a `segment` column and increasing t within the file"
+            } else {
+                "sort the rows by time, or split runs with a `segment` column and increasing t within the dataset"
+            },
+        ));
+    }
+    Ok(())
+}

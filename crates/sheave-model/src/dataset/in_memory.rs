@@ -1,6 +1,7 @@
 //! The in-memory constructor: a dataset from values held in memory, with the checks
 //! of the CSV reader.
 
+use super::columns::check_time;
 use super::{Dataset, table_error};
 use crate::Error;
 
@@ -49,22 +50,8 @@ impl Dataset {
                 ));
             }
             let t = row[t_col];
-            if t.is_nan() {
-                return Err(err(
-                    line,
-                    Some("t"),
-                    "the time stamp is missing".into(),
-                    "give every row a time stamp",
-                ));
-            }
-            if t < last_t {
-                return Err(err(
-                    line,
-                    Some("t"),
-                    format!("time goes backwards ({t} s after {last_t} s)"),
-                    "sort the rows by time, or split runs with a `segment` column and increasing t within the dataset",
-                ));
-            }
+            check_time(t, last_t, false)
+                .map_err(|(message, hint)| err(line, Some("t"), message, hint))?;
             last_t = t;
         }
         Ok(Dataset {

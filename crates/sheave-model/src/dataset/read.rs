@@ -1,5 +1,6 @@
 //! The CSV reader: a dataset from a file or from CSV text, every cell checked.
 
+use super::columns::check_time;
 use super::{Dataset, table_error};
 use crate::description::echo_cell as echo;
 use crate::{Error, Location};
@@ -110,22 +111,8 @@ impl Dataset {
                 data.push(v);
             }
             let t = data[data.len() - columns.len() + t_col];
-            if t.is_nan() {
-                return Err(err(
-                    line,
-                    Some("t"),
-                    "the time stamp is empty".into(),
-                    "give every row a time stamp",
-                ));
-            }
-            if t < last_t {
-                return Err(err(
-                    line,
-                    Some("t"),
-                    format!("time goes backwards ({t} s after {last_t} s)"),
-                    "sort the rows by time, or split runs with a `segment` column and increasing t within the file",
-                ));
-            }
+            check_time(t, last_t, true)
+                .map_err(|(message, hint)| err(line, Some("t"), message, hint))?;
             last_t = t;
             lines.push(line);
             rows.push(r + 1);

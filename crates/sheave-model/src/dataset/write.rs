@@ -1,5 +1,6 @@
 //! Building a dataset row by row (the simulator's recorder) and writing it as CSV.
 
+use super::columns::check_time;
 use super::{Dataset, table_error};
 use crate::{Error, Signal};
 use std::io::Write;
@@ -41,22 +42,11 @@ impl Dataset {
             ));
         }
         let t_col = self.signal(Signal::Time).unwrap_or(0);
-        let Some(t) = values[t_col] else {
-            return Err(err(
-                Some("t"),
-                "the time stamp is missing".into(),
-                "give every row a time stamp",
-            ));
-        };
-        if let Some(last) = r.checked_sub(1).map(|p| self.value(p, t_col))
-            && t < last
-        {
-            return Err(err(
-                Some("t"),
-                format!("time goes backwards ({t} s after {last} s)"),
-                "sort the rows by time, or split runs with a `segment` column and increasing t within the dataset",
-            ));
-        }
+        let t = values[t_col].unwrap_or(f64::NAN);
+        let last = r
+            .checked_sub(1)
+            .map_or(f64::NEG_INFINITY, |p| self.value(p, t_col));
+        check_time(t, last, false).map_err(|(message, hint)| err(Some("t"), message, hint))?;
         self.data
             .extend(values.iter().map(|v| v.unwrap_or(f64::NAN)));
         self.lines.push(r + 2);
