@@ -2,20 +2,22 @@
 //! (robots, models, trajectories, docs) the experiments read.
 
 use sheave_identify::{ChannelModels, Options, model_files};
+use sheave_model::Error;
 use sheave_model::Robot;
 use std::path::{Path, PathBuf};
 
-/// The error line of a failed write.
-pub fn io_error(p: &Path, e: std::io::Error) -> String {
-    format!(
-        "{}: cannot write: {e}; check the folder is writable",
-        p.display()
+/// The error of a failed write to `p`.
+pub fn io_error(p: &Path, e: std::io::Error) -> Error {
+    Error::other(
+        p.display().to_string(),
+        format!("cannot write: {e}"),
+        "check the folder is writable",
     )
 }
 
 /// Writes `body` to `path` through a temporary file in the same directory and a
 /// rename, so a failed write leaves no truncated file.
-pub fn write_atomic(path: &Path, body: &[u8]) -> Result<(), String> {
+pub fn write_atomic(path: &Path, body: &[u8]) -> Result<(), Error> {
     let tmp = path.with_extension(format!(
         "{}.tmp{}",
         path.extension().and_then(|e| e.to_str()).unwrap_or(""),
@@ -25,9 +27,10 @@ pub fn write_atomic(path: &Path, body: &[u8]) -> Result<(), String> {
         .and_then(|_| std::fs::rename(&tmp, path))
         .map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
-            format!(
-                "{}: cannot write the file: {e}; fix: check the directory exists and is writable",
-                path.display()
+            Error::other(
+                path.display().to_string(),
+                format!("cannot write the file: {e}"),
+                "check the directory exists and is writable",
             )
         })
 }
@@ -41,8 +44,8 @@ pub fn write_models(
     source: &str,
     dir: &Path,
     plots: bool,
-) -> Result<(), String> {
-    for (name, text) in model_files(robot, models, opt, source, plots).map_err(|e| e.to_string())? {
+) -> Result<(), Error> {
+    for (name, text) in model_files(robot, models, opt, source, plots)? {
         let p = dir.join(name);
         if let Some(parent) = p.parent() {
             std::fs::create_dir_all(parent).map_err(|e| io_error(parent, e))?;
@@ -81,13 +84,13 @@ impl Repo {
     /// The checkout at `explicit` (an error if it holds no shipped files), else the
     /// current directory or the nearest folder above it that is one, else none (then
     /// only paths that exist as given can be read).
-    pub fn discover(explicit: Option<&Path>) -> Result<Repo, String> {
+    pub fn discover(explicit: Option<&Path>) -> Result<Repo, Error> {
         if let Some(dir) = explicit {
             if !is_checkout(dir) {
-                return Err(format!(
-                    "--repo {}: not a sheave checkout (it lacks {}); fix: give the folder holding robots/ and models/",
-                    dir.display(),
-                    MARKERS.join(" or ")
+                return Err(Error::other(
+                    format!("--repo {}", dir.display()),
+                    format!("not a sheave checkout (it lacks {})", MARKERS.join(" or ")),
+                    "give the folder holding robots/ and models/",
                 ));
             }
             return Ok(Repo::at(dir));
@@ -103,7 +106,7 @@ impl Repo {
 
     /// `path` as given if it exists, else under the root if it exists there; an error
     /// saying how to fix it otherwise.
-    pub fn file(&self, path: &str) -> Result<PathBuf, String> {
+    pub fn file(&self, path: &str) -> Result<PathBuf, Error> {
         let p = Path::new(path);
         if p.exists() {
             return Ok(p.to_path_buf());
@@ -114,15 +117,20 @@ impl Repo {
                 if alt.exists() {
                     Ok(alt)
                 } else {
-                    Err(format!(
-                        "{path}: no such file here or in the checkout {}; fix: check the path",
-                        root.display()
+                    Err(Error::other(
+                        path,
+                        format!("no such file here or in the checkout {}", root.display()),
+                        "check the path",
                     ))
                 }
             }
-            None => Err(format!(
-                "{path}: no such file, and neither the current directory nor a folder above it is a sheave checkout (with {}); fix: run from the checkout, pass --repo DIR (the checkout), or give the file's path",
-                MARKERS.join(" and ")
+            None => Err(Error::other(
+                path,
+                format!(
+                    "no such file, and neither the current directory nor a folder above it is a sheave checkout (with {})",
+                    MARKERS.join(" and ")
+                ),
+                "run from the checkout, pass --repo DIR (the checkout), or give the file's path",
             )),
         }
     }
@@ -138,7 +146,8 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let e = Repo::discover(Some(&dir)).unwrap_err();
         assert!(
-            e.contains("not a sheave checkout") && e.contains("fix:"),
+            e.message.contains("not a sheave checkout")
+                && e.to_string().contains("; fix: give the folder"),
             "{e}"
         );
     }
@@ -147,7 +156,7 @@ mod tests {
     fn a_missing_file_without_a_checkout_names_the_file_and_the_fix() {
         let e = Repo::default().file("robots/none.toml").unwrap_err();
         assert!(
-            e.starts_with("robots/none.toml: ") && e.contains("--repo"),
+            e.to_string().starts_with("robots/none.toml: ") && e.hint.contains("--repo"),
             "{e}"
         );
     }

@@ -15,7 +15,7 @@ use serde::Serialize;
 use serde_json::json;
 use sheave_estimate::{ChannelSet, Estimator, Summary};
 use sheave_identify::{ChannelModels, Options, Quantity, error_samples, identify, model_file};
-use sheave_model::{Dataset, Robot, Signal};
+use sheave_model::{Dataset, Error, Robot, Signal};
 use sheave_sim::{Scenario, Simulator, TrajectorySource};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -139,20 +139,18 @@ fn row(s: &Summary) -> Row {
 
 /// Runs the reproduction: simulate, split by segment parity, identify on the even
 /// segments, estimate the odd ones with each model.
-pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, String> {
+pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, Error> {
     let t_all = Instant::now();
-    let robot = Robot::load(repo.file(&a.robot)?).map_err(|e| e.to_string())?;
-    let scenario = Scenario::load(repo.file(&a.scenario)?).map_err(|e| e.to_string())?;
-    let traj = TrajectorySource::load(repo.file(&a.trajectory)?).map_err(|e| e.to_string())?;
-    let steps = traj.steps(&robot, a.samples).map_err(|e| e.to_string())?;
-    let mut sim = Simulator::new(&robot, &scenario, a.seed).map_err(|e| e.to_string())?;
+    let robot = Robot::load(repo.file(&a.robot)?)?;
+    let scenario = Scenario::load(repo.file(&a.scenario)?)?;
+    let traj = TrajectorySource::load(repo.file(&a.trajectory)?)?;
+    let steps = traj.steps(&robot, a.samples)?;
+    let mut sim = Simulator::new(&robot, &scenario, a.seed)?;
     let pb = progress.bar(steps.len() as u64, "simulating");
     let t_sim = Instant::now();
-    let data = sim
-        .run(&steps, &a.trajectory, &mut |done, _| {
-            pb.set_position(done as u64)
-        })
-        .map_err(|e| e.to_string())?;
+    let data = sim.run(&steps, &a.trajectory, &mut |done, _| {
+        pb.set_position(done as u64)
+    })?;
     pb.finish_and_clear();
     let sim_seconds = t_sim.elapsed().as_secs_f64();
 
@@ -168,33 +166,30 @@ pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, 
     let train_ds = data.select(&parity(0), "simulated-train.csv");
     let test_ds = data.select(&parity(1), "simulated-test.csv");
     if train_ds.len() < 100 || test_ds.is_empty() {
-        return Err(format!(
-            "{}: {} training and {} test configurations after the segment split; simulate more samples (--samples)",
-            a.trajectory,
-            train_ds.len(),
-            test_ds.len()
+        return Err(Error::other(
+            a.trajectory.clone(),
+            format!(
+                "{} training and {} test configurations after the segment split",
+                train_ds.len(),
+                test_ds.len()
+            ),
+            "simulate more samples (--samples)",
         ));
     }
 
     // Identification on the training part.
     let opt = Options::default();
     let rows: Vec<usize> = (0..train_ds.len()).collect();
-    let models = identify(
-        error_samples(&robot, &train_ds, &rows).map_err(|e| e.to_string())?,
-        &opt,
-    );
+    let models = identify(error_samples(&robot, &train_ds, &rows)?, &opt);
 
     // Estimation of the test part with each model.
     let mut results = Vec::new();
     for kind in ["constant", "linear", "inverse"] {
-        let text = model_file(&robot, &models, kind, &opt, SOURCE).map_err(|e| e.to_string())?;
-        let set = ChannelSet::from_toml_str(&text, &format!("{kind}.toml"), &robot)
-            .map_err(|e| e.to_string())?;
+        let text = model_file(&robot, &models, kind, &opt, SOURCE)?;
+        let set = ChannelSet::from_toml_str(&text, &format!("{kind}.toml"), &robot)?;
         let est = Estimator::new(robot.clone(), set);
         let pb = progress.bar(test_ds.len() as u64, &format!("estimating ({kind})"));
-        let r = est
-            .estimate_with_progress(&test_ds, &|k| pb.inc(k))
-            .map_err(|e| e.to_string())?;
+        let r = est.estimate_with_progress(&test_ds, &|k| pb.inc(k))?;
         pb.finish_and_clear();
         results.push((kind, row(&Summary::of(&r))));
     }
@@ -276,7 +271,7 @@ impl Reproduction {
 
     /// Writes the fitted `models/*.toml` and `models/plots/*.svg`, `tables.txt`,
     /// `results.json` and the simulated dataset `simulated.csv` into `dir`.
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
+    pub fn write(&self, dir: &Path) -> Result<(), Error> {
         write_models(
             &self.robot,
             &self.models,

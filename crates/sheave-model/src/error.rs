@@ -255,6 +255,14 @@ impl fmt::Display for Error {
 
 impl std::error::Error for Error {}
 
+/// The one-line text of the error, for a program whose errors are lines of text (the
+/// `sheave` binary prints it and exits with code 2).
+impl From<Error> for String {
+    fn from(e: Error) -> String {
+        e.to_string()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

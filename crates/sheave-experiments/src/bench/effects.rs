@@ -12,7 +12,7 @@ use sheave_estimate::effect_model::{
 use sheave_estimate::{
     AnySolver, ChannelSet, EffectModel, Estimator, GaussNewton, Termination, Workspace,
 };
-use sheave_model::{Pose, PoseVector, Robot};
+use sheave_model::{Error, Pose, PoseVector, Robot};
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -23,15 +23,14 @@ struct Config {
 }
 
 /// Plausible magnitudes (assumed; the scale of `models/scenarios/irma4u-*.toml`).
-fn configs(robot: &Robot) -> Result<Vec<Config>, String> {
+fn configs(robot: &Robot) -> Result<Vec<Config>, Error> {
     let n = robot.cable_count();
-    let homing =
-        HomingReference::resolve(robot, &Default::default(), "bench").map_err(|e| e.to_string())?;
+    let homing = HomingReference::resolve(robot, &Default::default(), "bench")?;
     let make = |f: &dyn Fn(&mut EffectParams, &mut FixedSettings)| {
         let mut p = EffectParams::zero(n);
         let mut s = FixedSettings::default();
         f(&mut p, &mut s);
-        EffectModel::new(robot, p, s, homing.clone()).map_err(|e| e.to_string())
+        EffectModel::new(robot, p, s, homing.clone())
     };
     type Setter = fn(&mut EffectParams, &mut FixedSettings, usize);
     let list: [(&'static str, Setter); 15] = [
@@ -122,11 +121,11 @@ pub struct EffectCosts {
 }
 
 /// Runs the effects benchmark.
-pub fn run(args: &Options) -> Result<EffectCosts, String> {
+pub fn run(args: &Options) -> Result<EffectCosts, Error> {
     let robot_path = super::resolve(&args.robots, "robots", "irma4u.toml", "--robots")?;
     let model_path = super::resolve(&args.models, "models", "irma4u-constant.toml", "--models")?;
-    let robot = Robot::load(&robot_path).map_err(|e| e.to_string())?;
-    let set = ChannelSet::load(&model_path, &robot).map_err(|e| e.to_string())?;
+    let robot = Robot::load(&robot_path)?;
+    let set = ChannelSet::load(&model_path, &robot)?;
     let n_samples = args.samples.clamp(1, 100_000);
     let mut rng = ChaCha8Rng::seed_from_u64(args.seed);
     let truths: Vec<PoseVector> = (0..n_samples)
@@ -158,7 +157,7 @@ pub fn run(args: &Options) -> Result<EffectCosts, String> {
         .collect();
     let mut results = Vec::new();
     for cfg in configs(&robot)? {
-        let fresh = ChannelSet::load(&model_path, &robot).map_err(|e| e.to_string())?;
+        let fresh = ChannelSet::load(&model_path, &robot)?;
         let mut est = Estimator::with_solver(robot.clone(), fresh, solver);
         let builtins: Vec<_> = set
             .specs
@@ -167,13 +166,19 @@ pub fn run(args: &Options) -> Result<EffectCosts, String> {
             .collect();
         let reference = match &cfg.model {
             Some(m) => m.clone(),
-            None => EffectModel::nominal(&robot).map_err(|e| e.to_string())?,
+            None => EffectModel::nominal(&robot)?,
         };
         let mut samples = Vec::with_capacity(n_samples);
         for (k, x) in truths.iter().enumerate() {
             let mut row = RowEffects::new(robot.cable_count());
             row.t = 100.0 + k as f64;
-            let tau = static_tensions(&robot, x, None).map_err(|e| e.to_string())?;
+            let tau = static_tensions(&robot, x, None).map_err(|e| {
+                Error::other(
+                    format!("bench: effects, sample {}", k + 1),
+                    e.to_string(),
+                    "check the robot file's home pose",
+                )
+            })?;
             for (c, t) in row.cables.iter_mut().zip(&tau) {
                 c.tension = t.max(1.0);
                 c.usable = true;

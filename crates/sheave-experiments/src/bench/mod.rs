@@ -14,6 +14,7 @@
 //! taking its turn on each sample, each timed batch being [`BATCH`] consecutive
 //! solves of one sample; the figure is the median per-solve time over all batches.
 
+use sheave_model::Error;
 pub mod effects;
 mod own;
 pub mod problem;
@@ -98,26 +99,37 @@ impl Options {
     /// Refuses zero samples or rounds, a negative or non-finite noise, and sizes whose
     /// samples and timing records do not fit in the available memory (with the figure
     /// they would need).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), Error> {
         if self.samples == 0 || self.rounds == 0 {
-            return Err("bench: --samples and --rounds must be at least 1".into());
+            return Err(Error::other(
+                "bench",
+                "--samples and --rounds must be at least 1",
+                "give whole numbers of 1 or more",
+            ));
         }
         if !(self.noise.is_finite() && self.noise >= 0.0) {
-            return Err(format!(
-                "bench: --noise {} must be a finite number >= 0 (in units of each channel's expected error)",
-                self.noise
+            return Err(Error::other(
+                "bench",
+                format!("--noise {} is not a finite number >= 0", self.noise),
+                "give the noise in units of each channel's expected error, e.g. 1",
             ));
         }
         let need = memory_needed(self.samples, self.rounds);
         let have = memory_available();
         if need > have {
-            return Err(format!(
-                "bench: --samples {} with --rounds {} needs about {} of memory for the samples and timings, more than the {} available; fix: give fewer samples or rounds (the default is 1000 x 30, about {})",
-                self.samples,
-                self.rounds,
-                bytes(need),
-                bytes(have),
-                bytes(memory_needed(1000, 30))
+            return Err(Error::other(
+                "bench",
+                format!(
+                    "--samples {} with --rounds {} needs about {} of memory for the samples and timings, more than the {} available",
+                    self.samples,
+                    self.rounds,
+                    bytes(need),
+                    bytes(have)
+                ),
+                format!(
+                    "give fewer samples or rounds (the default is 1000 x 30, about {})",
+                    bytes(memory_needed(1000, 30))
+                ),
             ));
         }
         Ok(())
@@ -127,7 +139,7 @@ impl Options {
 /// A count option (`--samples`, `--rounds`): a whole number, also written in
 /// scientific notation (`1e6`), so that a size that does not fit is refused by
 /// [`Options::validate`] with the memory it would need rather than by the parser.
-pub fn parse_count(s: &str) -> Result<usize, String> {
+pub fn parse_count(s: &str) -> Result<usize, Error> {
     if let Ok(n) = s.parse::<usize>() {
         return Ok(n);
     }
@@ -135,9 +147,9 @@ pub fn parse_count(s: &str) -> Result<usize, String> {
         Ok(v) if v.is_finite() && v >= 0.0 && v.fract() == 0.0 && v < usize::MAX as f64 => {
             Ok(v as usize)
         }
-        _ => Err(format!(
-            "`{s}` is not a whole number of at most {}; give e.g. 1000 or 1e3",
-            usize::MAX
+        _ => Err(Error::unplaced(
+            format!("`{s}` is not a whole number of at most {}", usize::MAX),
+            "give e.g. 1000 or 1e3",
         )),
     }
 }
@@ -167,7 +179,7 @@ pub struct Setup {
 
 /// Loads both problems and draws `opts.samples` samples of each (IRMA4U first, from
 /// one generator seeded with `opts.seed`).
-pub fn setup(opts: &Options) -> Result<Setup, String> {
+pub fn setup(opts: &Options) -> Result<Setup, Error> {
     opts.validate()?;
     let robots = |f| resolve(&opts.robots, "robots", f, "--robots");
     let models = |f| resolve(&opts.models, "models", f, "--models");
@@ -203,7 +215,7 @@ pub fn setup(opts: &Options) -> Result<Setup, String> {
 /// "Performance"): `gn`, `lm` (IRMA4U), `ipanema3` (GN), `eval` (one evaluation of
 /// IRMA4U's residuals and rows per sample), `none` (the setup alone). Returns the
 /// line to print.
-pub fn count(opts: &Options, what: &str) -> Result<String, String> {
+pub fn count(opts: &Options, what: &str) -> Result<String, Error> {
     let Setup { irma, ipa } = setup(opts)?;
     let gn = irma.estimator(AnySolver::GaussNewton(GaussNewton::default()))?;
     let lm = irma.estimator(AnySolver::LevenbergMarquardt(LevenbergMarquardt::default()))?;
@@ -219,8 +231,10 @@ pub fn count(opts: &Options, what: &str) -> Result<String, String> {
         "eval" => counted_evaluations(&irma, &mut cache, opts.rounds),
         "none" => (0, 0),
         other => {
-            return Err(format!(
-                "bench: --count {other}: give gn, lm, ipanema3, eval or none"
+            return Err(Error::other(
+                "bench",
+                format!("--count {other} is not a workload"),
+                "give gn, lm, ipanema3, eval or none",
             ));
         }
     };
@@ -236,17 +250,21 @@ pub fn resolve(
     default: &str,
     file: &str,
     flag: &str,
-) -> Result<PathBuf, String> {
+) -> Result<PathBuf, Error> {
     match dir {
         Some(d) => {
             let p = d.join(file);
             if p.is_file() {
                 Ok(p)
             } else {
-                Err(format!(
-                    "bench: {} does not exist: {flag} {} must hold {file}; pass the checkout's {default}/ directory",
-                    p.display(),
-                    d.display()
+                Err(Error::other(
+                    "bench",
+                    format!(
+                        "{} does not exist: {flag} {} must hold {file}",
+                        p.display(),
+                        d.display()
+                    ),
+                    format!("pass the checkout's {default}/ directory"),
                 ))
             }
         }
@@ -259,10 +277,14 @@ pub fn resolve(
             let there = root.as_ref().map(|r| r.join(default).join(file));
             match there {
                 Some(p) if p.is_file() => Ok(p.canonicalize().unwrap_or(p)),
-                _ => Err(format!(
-                    "bench: {file} is neither in ./{default} nor in a sheave checkout at or above the current directory{}; run from the checkout or pass {flag} DIR",
-                    root.map(|r| format!(" ({} has none)", r.join(default).display()))
-                        .unwrap_or_default()
+                _ => Err(Error::other(
+                    "bench",
+                    format!(
+                        "{file} is neither in ./{default} nor in a sheave checkout at or above the current directory{}",
+                        root.map(|r| format!(" ({} has none)", r.join(default).display()))
+                            .unwrap_or_default()
+                    ),
+                    format!("run from the checkout or pass {flag} DIR"),
                 )),
             }
         }
@@ -298,7 +320,10 @@ mod tests {
     fn the_default_size_fits_and_a_huge_one_is_refused_with_its_figure() {
         assert!(opts(1000, 30).validate().is_ok());
         let e = opts(usize::MAX, 30).validate().unwrap_err();
-        assert!(e.contains("needs about") && e.contains("fix:"), "{e}");
+        assert!(
+            e.message.contains("needs about") && !e.hint.is_empty(),
+            "{e}"
+        );
         assert!(opts(0, 30).validate().is_err());
     }
 

@@ -9,6 +9,7 @@ use super::{
 };
 use serde_json::json;
 use sheave_estimate::{AnySolver, GaussNewton, LevenbergMarquardt};
+use sheave_model::Error;
 use std::fmt::Write as _;
 use std::time::Instant;
 
@@ -121,7 +122,7 @@ pub fn figures_json(f: &Figures) -> serde_json::Value {
 }
 
 /// Times sheave's solvers as the peer comparison does, without the peer.
-pub fn run(opts: &Options) -> Result<Own, String> {
+pub fn run(opts: &Options) -> Result<Own, Error> {
     let setup = setup(opts)?;
     let (irma, ipa) = (&setup.irma, &setup.ipa);
     let n = opts.samples;

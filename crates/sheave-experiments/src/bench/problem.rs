@@ -8,7 +8,9 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, UnitSphere};
 use sheave_estimate::channel::{Builtin, EvalContext, ResidualKind};
 use sheave_estimate::{AnySolver, ChannelSet, Estimator, GaussNewton, Termination, Workspace};
-use sheave_model::{CableState, PoseVector, Robot, rotation_rpy, rpy_from_rotation, wrap_angle};
+use sheave_model::{
+    CableState, Error, PoseVector, Robot, rotation_rpy, rpy_from_rotation, wrap_angle,
+};
 use std::path::{Path, PathBuf};
 
 /// The per-cable state an evaluation context caches.
@@ -60,22 +62,32 @@ pub struct Problem {
 }
 
 /// Reads the robot and error-model files and lowers the channels.
-pub fn load(name: &'static str, robot_path: &Path, model_path: &Path) -> Result<Problem, String> {
-    let robot = Robot::load(robot_path).map_err(|e| format!("bench: {e}"))?;
+pub fn load(name: &'static str, robot_path: &Path, model_path: &Path) -> Result<Problem, Error> {
+    let robot = Robot::load(robot_path).map_err(|e| e.inside("bench"))?;
     let set = load_set(model_path, &robot)?;
     let mut channels = Vec::with_capacity(set.specs.len());
     for s in &set.specs {
         let label = s.channel.label();
+        let at = || format!("bench: {}: channel `{label}`", model_path.display());
         let builtin = s.channel.builtin(&robot).ok_or_else(|| {
-            format!("bench: {}: channel `{label}` is not built in; the benchmark times the built-in channels only, use a shipped model file", model_path.display())
+            Error::other(
+                at(),
+                "not a built-in channel: the benchmark times the built-in channels only",
+                "use a shipped model file",
+            )
         })?;
         let (w, e) = s.error.weight_and_tolerance(None).map_err(|err| {
-            format!("bench: {}: channel `{label}`: {err}; the benchmark uses constant error models (models/irma4u-constant.toml, models/ipanema3-lengths.toml)", model_path.display())
+            Error::other(
+                at(),
+                err.to_string(),
+                "the benchmark uses constant error models (models/irma4u-constant.toml, models/ipanema3-lengths.toml)",
+            )
         })?;
         if !(w > 0.0 && w.is_finite()) {
-            return Err(format!(
-                "bench: {}: channel `{label}` has weight {w}; give a finite positive expected error",
-                model_path.display()
+            return Err(Error::other(
+                at(),
+                format!("weight {w}"),
+                "give a finite positive expected error",
             ));
         }
         channels.push(Lowered {
@@ -95,13 +107,13 @@ pub fn load(name: &'static str, robot_path: &Path, model_path: &Path) -> Result<
     })
 }
 
-fn load_set(model_path: &Path, robot: &Robot) -> Result<ChannelSet, String> {
-    ChannelSet::load(model_path, robot).map_err(|e| format!("bench: {e}"))
+fn load_set(model_path: &Path, robot: &Robot) -> Result<ChannelSet, Error> {
+    ChannelSet::load(model_path, robot).map_err(|e| e.inside("bench"))
 }
 
 impl Problem {
     /// An estimator with `solver` over this problem's channels (reads the model file).
-    pub fn estimator(&self, solver: AnySolver) -> Result<Estimator, String> {
+    pub fn estimator(&self, solver: AnySolver) -> Result<Estimator, Error> {
         let set = load_set(&self.model_path, &self.robot)?;
         Ok(Estimator::with_solver(self.robot.clone(), set, solver))
     }
@@ -137,7 +149,7 @@ impl Problem {
         bx: PoseBox,
         noise: f64,
         rng: &mut ChaCha8Rng,
-    ) -> Result<(), String> {
+    ) -> Result<(), Error> {
         let tight = self.estimator(AnySolver::GaussNewton(GaussNewton {
             termination: Termination {
                 max_iterations: 100,
@@ -159,9 +171,10 @@ impl Problem {
         while samples.len() < n {
             attempts += 1;
             if attempts > 100 * n + 1000 {
-                return Err(format!(
-                    "bench: {}: fewer than 1 in 100 random poses around home have a defined geometry; check the robot file's home pose",
-                    self.name
+                return Err(Error::other(
+                    format!("bench: {}", self.name),
+                    "fewer than 1 in 100 random poses around home have a defined geometry",
+                    "check the robot file's home pose",
                 ));
             }
             let truth =

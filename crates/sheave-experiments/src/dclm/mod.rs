@@ -11,6 +11,7 @@
 //!
 //! See `docs/reproductions/dclm.md` for the assumptions.
 
+use sheave_model::Error;
 mod heatmap;
 mod realtime;
 mod report;
@@ -160,13 +161,13 @@ struct Common<'a> {
     progress: Progress,
 }
 
-fn grid_run(c: &Common<'_>, scenario: &Scenario, label: &str) -> Result<RunOut, String> {
+fn grid_run(c: &Common<'_>, scenario: &Scenario, label: &str) -> Result<RunOut, Error> {
     let t0 = Instant::now();
     let mut rig =
-        Rig::new(c.robot, scenario, c.seed, c.cfg, c.bias).map_err(|e| format!("{label}: {e}"))?;
+        Rig::new(c.robot, scenario, c.seed, c.cfg, c.bias).map_err(|e| e.inside(label))?;
     let pb = c.progress.bar(c.plan.poses.len() as u64, label);
     let results = run_grid(&mut rig, c.plan, &mut |d, _| pb.set_position(d as u64))
-        .map_err(|e| format!("{label}: {e}"))?;
+        .map_err(|e| e.inside(label))?;
     pb.finish_and_clear();
     let t = rig.ctrl.timing();
     Ok(RunOut {
@@ -179,19 +180,30 @@ fn grid_run(c: &Common<'_>, scenario: &Scenario, label: &str) -> Result<RunOut, 
     })
 }
 
+/// The error of a worker thread that panicked: a bug, not bad input.
+pub(crate) fn panicked(what: &str) -> Error {
+    Error::unplaced(
+        format!("{what} panicked"),
+        "report it as a bug, with the command line",
+    )
+}
+
 /// Runs the reproduction: both grid runs on two threads, then (with
 /// [`Inputs::realtime`]) the real-time runs.
-pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, String> {
+pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, Error> {
     let t_all = Instant::now();
-    let robot = Robot::load(repo.file(&a.robot)?).map_err(|e| e.to_string())?;
-    let sc = Scenario::load(repo.file(&a.scenario)?).map_err(|e| e.to_string())?;
-    let sc_pl = Scenario::load(repo.file(&a.scenario_payload)?).map_err(|e| e.to_string())?;
-    let traj = TrajectorySource::load(repo.file(&a.trajectory)?).map_err(|e| e.to_string())?;
-    let mut plan =
-        GridPlan::from_trajectory(&traj, a.settle, a.sim_step).map_err(|e| e.to_string())?;
+    let robot = Robot::load(repo.file(&a.robot)?)?;
+    let sc = Scenario::load(repo.file(&a.scenario)?)?;
+    let sc_pl = Scenario::load(repo.file(&a.scenario_payload)?)?;
+    let traj = TrajectorySource::load(repo.file(&a.trajectory)?)?;
+    let mut plan = GridPlan::from_trajectory(&traj, a.settle, a.sim_step)?;
     if let Some(n) = a.poses {
         if n == 0 {
-            return Err("--poses 0: give at least one pose".into());
+            return Err(Error::other(
+                "--poses 0",
+                "no pose to run",
+                "give at least one pose",
+            ));
         }
         plan.poses.truncate(n);
     }
@@ -202,26 +214,33 @@ pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, 
         "constant" => LaserBias::Constant,
         "none" => LaserBias::None,
         other => {
-            return Err(format!(
-                "--laser-bias `{other}`: unknown model; use `varying`, `constant` or `none`"
+            return Err(Error::other(
+                format!("--laser-bias `{other}`"),
+                "unknown model",
+                "use `varying`, `constant` or `none`",
             ));
         }
     };
     if !(a.laser_wavelength.is_finite() && a.laser_wavelength > 0.0) {
-        return Err(format!(
-            "--laser-wavelength {}: give a positive length in m",
-            a.laser_wavelength
+        return Err(Error::other(
+            format!("--laser-wavelength {}", a.laser_wavelength),
+            "not a positive length",
+            "give a positive length in m",
         ));
     }
     let mut cfg = DclmConfig::paper();
     cfg.cycle = a.cycle;
     cfg.latency = a.cycle;
     cfg.validate()
-        .map_err(|e| format!("--cycle {}: {e}", a.cycle))?;
+        .map_err(|e| e.inside(format!("--cycle {}", a.cycle)))?;
     if !(a.sim_step.is_finite() && a.sim_step >= cfg.tick) {
-        return Err(format!(
-            "--sim-step {}: the simulator step must be at least the controller tick {} s; give it in s",
-            a.sim_step, cfg.tick
+        return Err(Error::other(
+            format!("--sim-step {}", a.sim_step),
+            format!(
+                "the simulator step must be at least the controller tick {} s",
+                cfg.tick
+            ),
+            "give it in s",
         ));
     }
 
@@ -238,8 +257,8 @@ pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, 
         let h1 = s.spawn(|| grid_run(&common, &sc_pl, "grid, 73 kg"));
         (h0.join(), h1.join())
     });
-    let r0 = r0.map_err(|_| "the run without payload panicked".to_string())??;
-    let r1 = r1.map_err(|_| "the run with payload panicked".to_string())??;
+    let r0 = r0.map_err(|_| panicked("the run without payload"))??;
+    let r1 = r1.map_err(|_| panicked("the run with payload"))??;
 
     let rows = [
         stats(&r0.results, false),
@@ -258,9 +277,12 @@ pub fn run(a: &Inputs, repo: &Repo, progress: Progress) -> Result<Reproduction, 
         ],
     ];
     if imp.iter().flatten().any(|v| !v.is_finite()) {
-        return Err(format!(
-            "the plain-IK error is zero in scenario `{}` or `{}`, so no improvement can be computed; fix: run with scenarios whose machine differs from the controller's model (elasticity, creep, payload)",
-            a.scenario, a.scenario_payload
+        return Err(Error::unplaced(
+            format!(
+                "the plain-IK error is zero in scenario `{}` or `{}`, so no improvement can be computed",
+                a.scenario, a.scenario_payload
+            ),
+            "run with scenarios whose machine differs from the controller's model (elasticity, creep, payload)",
         ));
     }
     let rt = if a.realtime {
@@ -310,7 +332,7 @@ impl Reproduction {
     /// Writes `tables.txt`, `results.json`, `poses.csv`, the heatmaps
     /// `fig6-position.svg` and `fig7-orientation.svg` and, with the real-time runs,
     /// `realtime.json` into `dir`.
-    pub fn write(&self, dir: &Path) -> Result<(), String> {
+    pub fn write(&self, dir: &Path) -> Result<(), Error> {
         std::fs::create_dir_all(dir).map_err(|e| io_error(dir, e))?;
         let (r0, r1) = (&self.plain.results, &self.payload.results);
         let mut files: Vec<(String, String)> = vec![

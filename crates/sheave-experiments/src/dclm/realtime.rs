@@ -1,9 +1,11 @@
 //! Beyond the paper: the 1 ms controller along a moving trajectory with the payload.
 
+use super::panicked;
 use crate::progress::Progress;
 use serde_json::json;
 use sheave_control::closed_loop::{Rig, TrackingPlan, TrackingResult};
 use sheave_control::{DclmConfig, LaserBias, run_tracking};
+use sheave_model::Error;
 use sheave_model::Robot;
 use sheave_sim::Scenario;
 use std::fmt::Write as _;
@@ -26,24 +28,23 @@ pub(super) fn run(
     seed: u64,
     bias: LaserBias,
     progress: Progress,
-) -> Result<Realtime, String> {
+) -> Result<Realtime, Error> {
     let t0 = Instant::now();
     // A lap of a 0.8 m circle at 0.1 m/s with a +-0.1 m vertical wave (assumed: it
     // stays inside the grid's workspace), after a 25 s lead-in at its first pose.
-    let plan = TrackingPlan::circle(0.8, 0.1, 0.1, 25.0, 1e-3).map_err(|e| e.to_string())?;
+    let plan = TrackingPlan::circle(0.8, 0.1, 0.1, 25.0, 1e-3)?;
     let cfg = DclmConfig::realtime();
-    let run = |dclm: bool| -> Result<TrackingResult, String> {
+    let run = |dclm: bool| -> Result<TrackingResult, Error> {
         let label = if dclm {
             "real time, DCLM"
         } else {
             "real time, IK"
         };
-        let mut rig =
-            Rig::new(robot, sc_pl, seed, cfg, bias).map_err(|e| format!("{label}: {e}"))?;
+        let mut rig = Rig::new(robot, sc_pl, seed, cfg, bias).map_err(|e| e.inside(label))?;
         let total = ((plan.lead_in + plan.motion_time()) / cfg.tick) as u64;
         let pb = progress.bar(total, label);
         let r = run_tracking(&mut rig, &plan, dclm, &mut |d, _| pb.set_position(d as u64))
-            .map_err(|e| format!("{label}: {e}"));
+            .map_err(|e| e.inside(label));
         pb.finish_and_clear();
         r
     };
@@ -52,8 +53,8 @@ pub(super) fn run(
         let h1 = s.spawn(|| run(true));
         (h0.join(), h1.join())
     });
-    let ik = a.map_err(|_| "the real-time IK run panicked".to_string())??;
-    let dc = b.map_err(|_| "the real-time DCLM run panicked".to_string())??;
+    let ik = a.map_err(|_| panicked("the real-time IK run"))??;
+    let dc = b.map_err(|_| panicked("the real-time DCLM run"))??;
     let mut s = String::new();
     let _ = writeln!(
         s,

@@ -27,7 +27,7 @@ use cases::{Case, Effects, Rig, cases, ipanema3_noise};
 use score::{Scored, score, truth_of};
 use sheave_diagnose::{Options, diagnose};
 use sheave_estimate::Dataset;
-use sheave_model::{Robot, Signal};
+use sheave_model::{Error, Robot, Signal};
 use sheave_sim::trajectory::Trajectory;
 use sheave_sim::{Effect, Scenario, Simulator, Step, TrajectorySource};
 use std::path::PathBuf;
@@ -66,10 +66,8 @@ pub(crate) const END: &str = "<!-- reproduce-diagnosis:end -->";
 
 /// IRMA4U's noise: the effects of the shipped `models/scenarios/irma4u-noise.toml`
 /// (the worked example of docs/effects.md), read from the file.
-fn irma4u_noise(repo: &Repo) -> Result<Effects, String> {
-    Scenario::load(repo.file("models/scenarios/irma4u-noise.toml")?)
-        .map(|s| s.effects)
-        .map_err(|e| e.to_string())
+fn irma4u_noise(repo: &Repo) -> Result<Effects, Error> {
+    Scenario::load(repo.file("models/scenarios/irma4u-noise.toml")?).map(|s| s.effects)
 }
 
 /// The simulated log of a case, as the diagnosis reads it.
@@ -80,28 +78,25 @@ fn simulate(
     seed: u64,
     drum: Option<(usize, f64, f64)>,
     name: &str,
-) -> Result<Dataset, String> {
+) -> Result<Dataset, Error> {
     let sc = Scenario::from_effects(name, effects);
-    let mut sim = Simulator::new(robot, &sc, seed).map_err(|e| format!("{name}: {e}"))?;
+    let mut sim = Simulator::new(robot, &sc, seed).map_err(|e| e.inside(name))?;
     let mut ds = sim
         .run(steps, name, &mut |_, _| {})
-        .map_err(|e| format!("{name}: {e}"))?;
+        .map_err(|e| e.inside(name))?;
     if let Some((c, a, p)) = drum
         && let Some(col) = ds.signal(Signal::Length(c))
     {
-        ds.update_column(col, |l| l + a * (2.0 * std::f64::consts::PI * l / p).sin())
-            .map_err(|e| e.to_string())?;
+        ds.update_column(col, |l| l + a * (2.0 * std::f64::consts::PI * l / p).sin())?;
     }
     Ok(ds)
 }
 
-fn steps(rig: Rig, robot: &Robot, samples: usize, repo: &Repo) -> Result<Vec<Step>, String> {
+fn steps(rig: Rig, robot: &Robot, samples: usize, repo: &Repo) -> Result<Vec<Step>, Error> {
     match rig {
         Rig::Irma4u => {
             let path = "models/trajectories/irma4u-scan.toml";
-            TrajectorySource::load(repo.file(path)?)
-                .and_then(|t| t.steps(robot, Some(samples)))
-                .map_err(|e| e.to_string())
+            TrajectorySource::load(repo.file(path)?).and_then(|t| t.steps(robot, Some(samples)))
         }
         Rig::Ipanema3 => {
             // A closed loop of six straight lines around the home pose at 5 cm/s,
@@ -117,13 +112,18 @@ waypoints = [[-0.5, -0.4, -0.1, 0.0, 0.0, 0.0], [0.5, -0.4, 0.0, 0.0, 0.0, 0.0],
   [-0.5, -0.4, 0.1, 0.0, 0.0, 0.0], [0.5, 0.4, -0.1, 0.0, 0.0, 0.0],
   [-0.5, 0.4, -0.1, 0.0, 0.0, 0.0]]
 "#;
-            let trajectory: Trajectory = toml::from_str(text).map_err(|e| e.to_string())?;
+            let trajectory: Trajectory = toml::from_str(text).map_err(|e| {
+                Error::other(
+                    "ipanema3-loop.toml",
+                    e.message(),
+                    "correct the built-in trajectory",
+                )
+            })?;
             let src = TrajectorySource {
                 trajectory,
                 path: PathBuf::from("ipanema3-loop.toml"),
             };
             src.steps(robot, Some(samples / 2))
-                .map_err(|e| e.to_string())
         }
     }
 }
@@ -135,18 +135,15 @@ struct Paths {
     ipanema3: Vec<Step>,
 }
 
-fn robot_of(rig: Rig, repo: &Repo) -> Result<(Robot, &'static str), String> {
+fn robot_of(rig: Rig, repo: &Repo) -> Result<(Robot, &'static str), Error> {
     let (file, name) = match rig {
         Rig::Irma4u => ("robots/irma4u.toml", "IRMA4U"),
         Rig::Ipanema3 => ("robots/ipanema3.toml", "IPAnema 3"),
     };
-    Ok((
-        Robot::load(repo.file(file)?).map_err(|e| e.to_string())?,
-        name,
-    ))
+    Ok((Robot::load(repo.file(file)?)?, name))
 }
 
-fn paths(quick: bool, repo: &Repo) -> Result<Paths, String> {
+fn paths(quick: bool, repo: &Repo) -> Result<Paths, Error> {
     let samples = if quick { QUICK_SAMPLES } else { IRMA4U_SAMPLES };
     Ok(Paths {
         irma4u: steps(Rig::Irma4u, &robot_of(Rig::Irma4u, repo)?.0, samples, repo)?,
@@ -159,7 +156,7 @@ fn paths(quick: bool, repo: &Repo) -> Result<Paths, String> {
     })
 }
 
-fn run_case(c: &Case, paths: &Paths, seed: u64, repo: &Repo) -> Result<Scored, String> {
+fn run_case(c: &Case, paths: &Paths, seed: u64, repo: &Repo) -> Result<Scored, Error> {
     let t0 = Instant::now();
     let (robot, robot_name) = robot_of(c.rig, repo)?;
     let n = robot.cable_count();
@@ -171,7 +168,7 @@ fn run_case(c: &Case, paths: &Paths, seed: u64, repo: &Repo) -> Result<Scored, S
         Rig::Irma4u => irma4u_noise(repo),
         Rig::Ipanema3 => Ok(ipanema3_noise(n)),
     };
-    let with = |extra: &[Box<dyn Effect>]| -> Result<Effects, String> {
+    let with = |extra: &[Box<dyn Effect>]| -> Result<Effects, Error> {
         let mut e = noise(n)?;
         // Each effect round-trips through its file form to be cloned.
         for x in c.effects.iter().chain(extra) {
@@ -193,7 +190,7 @@ fn run_case(c: &Case, paths: &Paths, seed: u64, repo: &Repo) -> Result<Scored, S
         None => None,
     };
     let out = diagnose(&robot, train, holdout, &Options::default(), &|_| {})
-        .map_err(|e| e.inside(c.name).to_string())?;
+        .map_err(|e| e.inside(c.name))?;
     let truth = c.effects.iter().map(|e| truth_of(e.as_ref(), n)).collect();
     Ok(score(
         c,
@@ -211,9 +208,9 @@ fn run_all(
     seed: u64,
     paths: &Paths,
     repo: &Repo,
-) -> Vec<Result<Scored, String>> {
+) -> Vec<Result<Scored, Error>> {
     let next = AtomicUsize::new(0);
-    let out: Mutex<Vec<Option<Result<Scored, String>>>> =
+    let out: Mutex<Vec<Option<Result<Scored, Error>>>> =
         Mutex::new((0..count).map(|_| None).collect());
     let workers = std::thread::available_parallelism()
         .map(|n| n.get())
@@ -240,12 +237,12 @@ fn run_all(
     out.into_inner()
         .expect("results")
         .into_iter()
-        .map(|r| r.unwrap_or_else(|| Err("not run".into())))
+        .map(|r| r.unwrap_or_else(|| Err(Error::unplaced("not run", "report it as a bug"))))
         .collect()
 }
 
 /// Runs every case of the suite (on the available cores) and scores it.
-pub fn run(a: &Inputs, repo: &Repo) -> Result<Suite, String> {
+pub fn run(a: &Inputs, repo: &Repo) -> Result<Suite, Error> {
     let t0 = Instant::now();
     let paths = paths(a.quick, repo)?;
     let paths_seconds = t0.elapsed().as_secs_f64();

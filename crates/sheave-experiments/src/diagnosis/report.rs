@@ -5,6 +5,7 @@ use super::{BEGIN, CONFIDENT, END, IRMA4U_SAMPLES, QUICK_SAMPLES, Suite};
 use crate::files::write_atomic;
 use serde_json::{Value, json};
 use sheave_diagnose::result::FoundEffect;
+use sheave_model::Error;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -238,20 +239,27 @@ impl Suite {
 
     /// Replaces the marked section of the markdown file `path` (docs/diagnosis.md)
     /// with [`Suite::doc_section`].
-    pub fn write_doc(&self, path: &Path) -> Result<(), String> {
+    pub fn write_doc(&self, path: &Path) -> Result<(), Error> {
         let section = self.doc_section();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("{}: cannot read: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path).map_err(|e| {
+            Error::other(
+                path.display().to_string(),
+                format!("cannot read: {e}"),
+                "check the path",
+            )
+        })?;
         let (Some(a), Some(b)) = (text.find(BEGIN), text.find(END)) else {
-            return Err(format!(
-                "{}: the markers `{BEGIN}` and `{END}` are missing; fix: put them back around the section",
-                path.display()
+            return Err(Error::other(
+                path.display().to_string(),
+                format!("the markers `{BEGIN}` and `{END}` are missing"),
+                "put them back around the section",
             ));
         };
         if b < a {
-            return Err(format!(
-                "{}: `{END}` comes before `{BEGIN}`; fix: reorder the markers",
-                path.display()
+            return Err(Error::other(
+                path.display().to_string(),
+                format!("`{END}` comes before `{BEGIN}`"),
+                "reorder the markers",
             ));
         }
         let new = format!("{}{BEGIN}\n{section}{}", &text[..a], &text[b..]);
