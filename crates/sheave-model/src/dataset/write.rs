@@ -55,29 +55,30 @@ impl Dataset {
     }
 
     /// Replaces every present value `v` of column `col` by `f(v)` (missing cells stay
-    /// missing). A result that is not finite is refused, naming its row; the values
-    /// before it are already replaced.
+    /// missing). A result that is not finite is refused, naming its row, and then no
+    /// value is replaced.
     pub fn update_column(
         &mut self,
         col: usize,
         mut f: impl FnMut(f64) -> f64,
     ) -> Result<(), Error> {
         let n = self.columns.len();
+        let mut new = Vec::with_capacity(self.len());
         for r in 0..self.len() {
-            let v = &mut self.data[r * n + col];
-            if v.is_nan() {
-                continue;
-            }
-            let new = f(*v);
-            if !new.is_finite() {
+            let v = self.data[r * n + col];
+            let x = if v.is_nan() { v } else { f(v) };
+            if !v.is_nan() && !x.is_finite() {
                 return Err(self.error_at(
                     r,
                     Some(col),
-                    format!("the value {new} is not finite"),
+                    format!("the value {x} is not finite"),
                     "keep the transformed values finite",
                 ));
             }
-            *v = new;
+            new.push(x);
+        }
+        for (r, x) in new.into_iter().enumerate() {
+            self.data[r * n + col] = x;
         }
         Ok(())
     }
@@ -179,8 +180,16 @@ mod tests {
         assert!(d.push_row(&[None, Some(1.0), None, Some(1.0)]).is_err());
         assert!(d.push_row(&[Some(1.0)]).is_err());
         assert_eq!(d.len(), 2);
-        let e = d.update_column(1, |v| v / 0.0).unwrap_err();
+        // Row 2's result is infinite: refused there, and row 1 keeps its value.
+        let e = d
+            .update_column(1, |v| if v < 1.0 { v / 0.0 } else { v + 1.0 })
+            .unwrap_err();
         assert_eq!(e.location.key(), Some("l_1"));
+        assert_eq!(
+            d.value(0, 1),
+            1.5,
+            "nothing is replaced when a value is refused"
+        );
         let mut d = built();
         d.update_column(2, |v| 2.0 * v).unwrap();
         assert_eq!(d.value(1, 2), 80.5);
