@@ -98,24 +98,8 @@ impl Dl50 {
                     "add a [cable.laser] table (offset, repeatability, accuracy, period) to every cable of the robot file",
                 ));
             };
-            if !(l.period.is_finite() && l.period > 0.0) {
-                return Err(Error::other(
-                    format!("robot `{}`, cable {} [cable.laser]", robot.name(), c.index),
-                    format!("output period {} s is not a positive time", l.period),
-                    "set `period` in s (2.5e-3 for the DL50)",
-                ));
-            }
-            if !(l.repeatability.is_finite()
-                && l.repeatability >= 0.0
-                && l.accuracy.is_finite()
-                && l.accuracy >= 0.0)
-            {
-                return Err(Error::other(
-                    format!("robot `{}`, cable {} [cable.laser]", robot.name(), c.index),
-                    "repeatability or accuracy is negative or not finite",
-                    "give both in m (2.5e-4 and 3e-3 for the DL50)",
-                ));
-            }
+            // The robot file fixed the period (positive), the repeatability and the
+            // accuracy (not negative) at load (docs/robots.md, plausible ranges).
             rep.push(l.repeatability);
             period.push(l.period);
             far.push(l.accuracy);
