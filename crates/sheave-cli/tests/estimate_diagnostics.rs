@@ -15,21 +15,7 @@ fn scan() -> &'static str {
     SCAN.get_or_init(|| {
         let d = tmpdir("scan");
         let data = d.join("scan.csv").display().to_string();
-        ok(&[
-            "simulate",
-            "--robot",
-            &repo("robots/irma4u.toml"),
-            "--scenario",
-            &repo("models/scenarios/irma4u-tension-aware.toml"),
-            "--trajectory",
-            &repo("models/trajectories/irma4u-scan.toml"),
-            "--samples",
-            "3442",
-            "--seed",
-            "11",
-            "-o",
-            &data,
-        ]);
+        simulate_irma4u_scan(&data, 3442, 11, None);
         data
     })
 }

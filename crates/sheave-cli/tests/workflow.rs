@@ -11,23 +11,7 @@ fn simulate_fit_and_estimate() {
     let d = tmpdir("fit");
     let data = d.join("scan.csv").display().to_string();
     let truth = d.join("truth.toml").display().to_string();
-    ok(&[
-        "simulate",
-        "--robot",
-        &repo("robots/irma4u.toml"),
-        "--scenario",
-        &repo("models/scenarios/irma4u-tension-aware.toml"),
-        "--trajectory",
-        &repo("models/trajectories/irma4u-scan.toml"),
-        "--samples",
-        "6000",
-        "--seed",
-        "5",
-        "-o",
-        &data,
-        "--truth",
-        &truth,
-    ]);
+    simulate_irma4u_scan(&data, 6000, 5, Some(&truth));
     let text = std::fs::read_to_string(&data).unwrap();
     assert_eq!(text.lines().count(), 6001, "header + 6000 samples");
     assert!(

@@ -215,20 +215,7 @@ impl<S: Solver> Estimator<S> {
         x: &PoseVector,
         whitened: &mut [f64],
     ) -> Result<Diagnostics, EvalError> {
-        let (robot, effects) = match &self.effects {
-            Some(m) => (m.robot(), Some((m, &ws.effects))),
-            None => (&self.robot, None),
-        };
-        let mut p = SampleProblem {
-            robot,
-            set: &self.set,
-            compiled: &self.compiled,
-            z: &ws.z,
-            w: &ws.w,
-            tol: &ws.tol,
-            cache: &mut ws.cache,
-            effects,
-        };
+        let mut p = self.problem(ws);
         let mut h = nalgebra::Matrix6::<f64>::zeros();
         let mut chi2 = 0.0;
         let mut k = 0;
@@ -296,15 +283,16 @@ impl<S: Solver> Estimator<S> {
         self.solve_in(&mut ws, x0)
     }
 
-    /// Solves with the measurements already in the workspace (set them with
-    /// [`Workspace::set`]). Allocation-free.
+    /// The least-squares problem of the sample in `ws`: the effect model's perturbed
+    /// robot and this sample's effect inputs when effects are on, else the robot.
+    /// Borrows only; the one place a solve and its diagnostics build the problem.
     #[inline]
-    pub fn solve_in(&self, ws: &mut Workspace, x0: &PoseVector) -> SolveReport {
+    fn problem<'a>(&'a self, ws: &'a mut Workspace) -> SampleProblem<'a> {
         let (robot, effects) = match &self.effects {
             Some(m) => (m.robot(), Some((m, &ws.effects))),
             None => (&self.robot, None),
         };
-        let mut p = SampleProblem {
+        SampleProblem {
             robot,
             set: &self.set,
             compiled: &self.compiled,
@@ -313,7 +301,14 @@ impl<S: Solver> Estimator<S> {
             tol: &ws.tol,
             cache: &mut ws.cache,
             effects,
-        };
+        }
+    }
+
+    /// Solves with the measurements already in the workspace (set them with
+    /// [`Workspace::set`]). Allocation-free.
+    #[inline]
+    pub fn solve_in(&self, ws: &mut Workspace, x0: &PoseVector) -> SolveReport {
+        let mut p = self.problem(ws);
         self.solver.solve(&mut p, x0)
     }
 

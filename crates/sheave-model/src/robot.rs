@@ -253,8 +253,9 @@ impl Robot {
 
     /// This robot with its geometry moved by `offsets`, checked again: every offset
     /// finite, one per cable, every moved point within [`MAX_COORDINATE`], every pulley
-    /// radius positive and within [`MAX_PULLEY_RADIUS`], and the geometry defined at
-    /// the home pose. `what` names the source of the offsets in errors (an effects
+    /// radius positive and within [`MAX_PULLEY_RADIUS`], no two cables between the
+    /// same points, the platform anchors not all at one point (the same checks and
+    /// messages as the robot file's), and the geometry defined at the home pose. `what` names the source of the offsets in errors (an effects
     /// file, "the effect parameters").
     ///
     /// [`MAX_COORDINATE`]: crate::description::limits::MAX_COORDINATE
@@ -342,6 +343,25 @@ impl Robot {
                     "give finite frame-anchor offsets of a real machine's size (m)",
                 ));
             }
+        }
+        // The checks of the file that offsets can break (docs/robots.md): no two cables
+        // between the same points, platform anchors not all at one point.
+        use crate::description::{
+            coincide_message, duplicate_cables, duplicate_message, platform_anchors_coincide,
+        };
+        if let Some((a, b)) = duplicate_cables(&moved.cables) {
+            return Err(Error::new(
+                place(),
+                duplicate_message(&moved.cables[a], &moved.cables[b]),
+                "give offsets that keep every cable's anchors apart",
+            ));
+        }
+        if platform_anchors_coincide(&moved.cables) {
+            return Err(Error::new(
+                place(),
+                coincide_message(&moved.cables),
+                "give platform-anchor offsets that keep the anchors spread",
+            ));
         }
         if let Err(e) = moved.inverse_kinematics(&moved.home) {
             return Err(Error::new(

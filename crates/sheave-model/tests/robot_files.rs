@@ -282,3 +282,61 @@ fn robots_md_documents_every_shipped_key() {
         );
     }
 }
+
+/// Geometry offsets go through the robot file's checks again: a radius pushed to
+/// zero, platform anchors moved onto one point, and two cables moved onto the same
+/// pair of points are refused with the file's messages; small offsets are accepted.
+#[test]
+fn geometry_offsets_are_checked_again() {
+    use nalgebra::Vector3;
+    use sheave_model::GeometryOffsets;
+    let r = Robot::from_toml_str(&irma(), "irma4u.toml").unwrap();
+    let n = r.cable_count();
+    let zero = vec![Vector3::zeros(); n];
+    let radius = vec![0.0; n];
+    let apply = |pa: &[Vector3<f64>], fa: &[Vector3<f64>], pr: &[f64]| {
+        r.with_geometry_offsets(
+            &GeometryOffsets {
+                platform_anchor: pa,
+                frame_anchor: fa,
+                pulley_radius: pr,
+            },
+            "test offsets",
+        )
+    };
+    let mut small = zero.clone();
+    small[0].x = 1e-3;
+    let moved = apply(&small, &zero, &radius).unwrap();
+    assert!(
+        (moved.cables()[0].platform_anchor.x - r.cables()[0].platform_anchor.x - 1e-3).abs()
+            < 1e-15
+    );
+
+    let r0 = match &r.cables()[0].anchor {
+        sheave_model::FrameAnchor::SwivelPulley(p) => p.r,
+        _ => panic!("IRMA4U has swivel pulleys"),
+    };
+    let mut shrink = radius.clone();
+    shrink[0] = -r0;
+    let e = apply(&zero, &zero, &shrink).unwrap_err();
+    assert!(e.message.contains("pulley radius of cable 1"), "{e}");
+    assert!(
+        e.to_string().starts_with("test offsets, robot `irma4u`: "),
+        "{e}"
+    );
+
+    let onto_one: Vec<Vector3<f64>> = r.cables().iter().map(|c| -c.platform_anchor).collect();
+    let e = apply(&onto_one, &zero, &radius).unwrap_err();
+    assert!(e.message.contains("platform anchors coincide"), "{e}");
+
+    let mut pa = zero.clone();
+    let mut fa = zero.clone();
+    pa[1] = r.cables()[0].platform_anchor - r.cables()[1].platform_anchor;
+    fa[1] = r.cables()[0].anchor.entry_point() - r.cables()[1].anchor.entry_point();
+    let e = apply(&pa, &fa, &radius).unwrap_err();
+    assert!(
+        e.message
+            .contains("cable 2 runs between the same frame and platform anchors as cable 1"),
+        "{e}"
+    );
+}

@@ -120,6 +120,37 @@ pub fn ok(args: &[&str]) -> String {
     succeeded(&run(args), args)
 }
 
+/// Simulates `samples` samples of IRMA4U's shipped scan with the tension-aware
+/// paper's noise and seed `seed` into `data` (and the truth file into `truth`, when
+/// given); returns `simulate`'s standard output.
+pub fn simulate_irma4u_scan(data: &str, samples: usize, seed: u64, truth: Option<&str>) -> String {
+    let (samples, seed) = (samples.to_string(), seed.to_string());
+    let (robot, scenario, trajectory) = (
+        repo("robots/irma4u.toml"),
+        repo("models/scenarios/irma4u-tension-aware.toml"),
+        repo("models/trajectories/irma4u-scan.toml"),
+    );
+    let mut args = vec![
+        "simulate",
+        "--robot",
+        &robot,
+        "--scenario",
+        &scenario,
+        "--trajectory",
+        &trajectory,
+        "--samples",
+        &samples,
+        "--seed",
+        &seed,
+        "-o",
+        data,
+    ];
+    if let Some(t) = truth {
+        args.extend(["--truth", t]);
+    }
+    ok(&args)
+}
+
 /// Asserts that the run was refused: exit code 2, no panic, one line on stderr
 /// starting `error: `; returns the line.
 pub fn one_error(out: &Output, args: &[&str]) -> String {

@@ -13,16 +13,7 @@ pub(super) fn frame_anchor(
     ck: &Checker<'_>,
 ) -> Result<FrameAnchor, Error> {
     let key = |k: &str| format!("cable[{ix}].{k}");
-    let need = |v: &Option<SArr>, nm: &str| -> Result<SArr, Error> {
-        v.clone().ok_or_else(|| {
-            ck.err(
-                a.kind.span(),
-                &key("anchor"),
-                format!("a {} anchor needs `{nm}`", a.kind.get_ref()),
-                &format!("add `{nm}` to the anchor table"),
-            )
-        })
-    };
+    let need = |v: &Option<SArr>, nm: &str| required(a, ix, ck, v, nm);
     match a.kind.get_ref().as_str() {
         "point" => {
             for (v, nm) in [(&a.d, "d"), (&a.i, "i"), (&a.j, "j"), (&a.k, "k")] {
@@ -57,19 +48,28 @@ pub(super) fn frame_anchor(
     }
 }
 
+/// The anchor key `nm` that the anchor's `type` requires, or the error naming it.
+fn required(
+    a: &AnchorFile,
+    ix: usize,
+    ck: &Checker<'_>,
+    v: &Option<SArr>,
+    nm: &str,
+) -> Result<SArr, Error> {
+    v.clone().ok_or_else(|| {
+        ck.err(
+            a.kind.span(),
+            &format!("cable[{ix}].anchor"),
+            format!("a {} anchor needs `{nm}`", a.kind.get_ref()),
+            &format!("add `{nm}` to the anchor table"),
+        )
+    })
+}
+
 /// The swivel pulley of cable `ix`: entry point `d`, frame `(i, j, k)`, radius `r`.
 fn swivel_pulley(a: &AnchorFile, ix: usize, ck: &Checker<'_>) -> Result<SwivelPulley, Error> {
     let key = |k: &str| format!("cable[{ix}].{k}");
-    let need = |v: &Option<SArr>, nm: &str| -> Result<SArr, Error> {
-        v.clone().ok_or_else(|| {
-            ck.err(
-                a.kind.span(),
-                &key("anchor"),
-                format!("a {} anchor needs `{nm}`", a.kind.get_ref()),
-                &format!("add `{nm}` to the anchor table"),
-            )
-        })
-    };
+    let need = |v: &Option<SArr>, nm: &str| required(a, ix, ck, v, nm);
     if let Some(v) = &a.position {
         return Err(ck.err(
             v.span(),

@@ -210,24 +210,37 @@ fn sensors(
 }
 
 /// Two cables between the same pair of points are one cable described twice (a
-/// copy-paste slip): they would make the length Jacobian rank-deficient.
+/// copy-paste slip): they would make the length Jacobian rank-deficient. The first
+/// such pair, as (earlier, later) positions in `cables`.
+pub(crate) fn duplicate_cables(cables: &[Cable]) -> Option<(usize, usize)> {
+    (0..cables.len()).find_map(|b| {
+        let cb = &cables[b];
+        (0..b)
+            .find(|&a| {
+                let ca = &cables[a];
+                (ca.anchor.entry_point() - cb.anchor.entry_point()).norm() < SAME_POINT
+                    && (ca.platform_anchor - cb.platform_anchor).norm() < SAME_POINT
+            })
+            .map(|a| (a, b))
+    })
+}
+
+/// The message of a duplicate pair found by [`duplicate_cables`].
+pub(crate) fn duplicate_message(ca: &Cable, cb: &Cable) -> String {
+    format!(
+        "cable {} runs between the same frame and platform anchors as cable {}",
+        cb.index, ca.index
+    )
+}
+
 fn no_duplicate(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), Error> {
-    for (b, cb) in c.cables.iter().enumerate() {
-        for ca in &c.cables[..b] {
-            let same = (ca.anchor.entry_point() - cb.anchor.entry_point()).norm() < SAME_POINT
-                && (ca.platform_anchor - cb.platform_anchor).norm() < SAME_POINT;
-            if same {
-                return Err(ck.err(
-                    c.index_spans[b].clone(),
-                    &format!("cable[{}]", cb.index),
-                    format!(
-                        "cable {} runs between the same frame and platform anchors as cable {}",
-                        cb.index, ca.index
-                    ),
-                    "give each cable its own frame or platform anchor, or remove the duplicate",
-                ));
-            }
-        }
+    if let Some((a, b)) = duplicate_cables(&c.cables) {
+        return Err(ck.err(
+            c.index_spans[b].clone(),
+            &format!("cable[{}]", c.cables[b].index),
+            duplicate_message(&c.cables[a], &c.cables[b]),
+            "give each cable its own frame or platform anchor, or remove the duplicate",
+        ));
     }
     Ok(())
 }
@@ -236,27 +249,34 @@ fn no_duplicate(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), Error> {
 /// that point and its centre of gravity changes neither a cable length nor the
 /// potential energy: the stiffness is zero in that direction (usually yaw) at every
 /// pose, so no pose can be estimated or simulated (`docs/robots.md`).
-fn platform_anchors_spread(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), Error> {
-    let n = c.cables.len();
-    if n < 2 {
-        return Ok(());
-    }
-    let first = c.cables[0].platform_anchor;
-    if c.cables
-        .iter()
-        .all(|cb| (cb.platform_anchor - first).norm() < SAME_POINT)
-    {
-        let p = first
+pub(crate) fn platform_anchors_coincide(cables: &[Cable]) -> bool {
+    cables.len() >= 2
+        && cables
             .iter()
-            .map(|v| show(*v))
-            .collect::<Vec<_>>()
-            .join(", ");
+            .all(|cb| (cb.platform_anchor - cables[0].platform_anchor).norm() < SAME_POINT)
+}
+
+/// The message of coinciding platform anchors found by [`platform_anchors_coincide`].
+pub(crate) fn coincide_message(cables: &[Cable]) -> String {
+    let p = cables[0]
+        .platform_anchor
+        .iter()
+        .map(|v| show(*v))
+        .collect::<Vec<_>>()
+        .join(", ");
+    format!(
+        "all {} platform anchors coincide at [{p}]: turning the platform about that point changes no cable length, so the cables cannot hold its orientation (zero stiffness, the robot is singular at every pose)",
+        cables.len()
+    )
+}
+
+fn platform_anchors_spread(c: &CheckedCables, ck: &Checker<'_>) -> Result<(), Error> {
+    if platform_anchors_coincide(&c.cables) {
+        let n = c.cables.len();
         return Err(ck.err(
             c.platform_anchor_spans[n - 1].clone(),
             &format!("cable[{n}].platform_anchor"),
-            format!(
-                "all {n} platform anchors coincide at [{p}]: turning the platform about that point changes no cable length, so the cables cannot hold its orientation (zero stiffness, the robot is singular at every pose)"
-            ),
+            coincide_message(&c.cables),
             "spread the platform anchors over the platform (to hold all six coordinates, at least three points not on one line; docs/robots.md)",
         ));
     }

@@ -55,6 +55,9 @@ mod schema;
 mod text;
 
 pub use cables::SAME_POINT;
+pub(crate) use cables::{
+    coincide_message, duplicate_cables, duplicate_message, platform_anchors_coincide,
+};
 pub use text::{ECHO_CHARS, MAX_TEXT_BYTES, ReadTextError, echo_cell, read_text};
 
 use crate::error::{Error, Location};
