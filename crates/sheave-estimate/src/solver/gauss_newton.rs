@@ -20,7 +20,8 @@ impl Solver for GaussNewton {
         let mut dx = [0.0; 6];
         let mut evaluations = 1;
         let mut n = Normal::ZERO;
-        if let Err(e) = n.accumulate(problem, &x) {
+        let mut rows = Rows::ZERO;
+        if let Err(e) = n.accumulate(problem, &x, &mut rows) {
             return failed(&x, e, 0, 1, f64::NAN, &dx);
         }
         let initial_cost = n.cost;
@@ -44,7 +45,7 @@ impl Solver for GaussNewton {
                 break Status::StepSmall;
             }
             evaluations += 1;
-            if let Err(e) = n.accumulate(problem, &x) {
+            if let Err(e) = n.accumulate(problem, &x, &mut rows) {
                 return failed(&x, e, iterations, evaluations, initial_cost, &dx);
             }
         };

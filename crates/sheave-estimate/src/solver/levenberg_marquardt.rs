@@ -34,8 +34,9 @@ impl Solver for LevenbergMarquardt {
         // The normal equations at `x` and at the trial point: two buffers, whose
         // references swap when a step is accepted.
         let [mut n, mut trial] = [Normal::ZERO; 2];
+        let mut rows = Rows::ZERO;
         let (mut n, mut trial) = (&mut n, &mut trial);
-        if let Err(e) = n.accumulate(problem, &x) {
+        if let Err(e) = n.accumulate(problem, &x, &mut rows) {
             return failed(&x, e, 0, 1, f64::NAN, &dx);
         }
         let initial_cost = n.cost;
@@ -69,7 +70,7 @@ impl Solver for LevenbergMarquardt {
                 break Status::StepSmall;
             }
             evaluations += 1;
-            let evaluated = trial.accumulate(problem, &trial_x).is_ok();
+            let evaluated = trial.accumulate(problem, &trial_x, &mut rows).is_ok();
             if evaluated && trial.finite && trial.cost <= n.cost {
                 // Gain ratio against the model decrease -(s.g + s.H s / 2). The damped
                 // system (H + damping) s = -g gives s.H s = -s.g - s.damping s, so the

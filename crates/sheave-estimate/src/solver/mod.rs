@@ -41,9 +41,17 @@ macro_rules! unroll6 {
     }};
 }
 
-/// Index of `H[(a, b)]`, `a <= b`, in the upper triangle packed row by row.
+/// Entries of `H`'s packed upper triangle: row `a` from the even column at or before
+/// its diagonal (rows of 6, 6, 4, 4, 2, 2 entries), so that each row is whole pairs
+/// of columns `(0, 1)`, `(2, 3)`, `(4, 5)`, as the accumulation forms them two at a
+/// time; the three entries below the diagonal it holds (`(1, 0)`, `(3, 2)`,
+/// `(5, 4)`) are never read.
+pub(crate) const PACKED: usize = 24;
+
+/// Index of `H[(a, b)]`, `a <= b`, in the packed upper triangle ([`PACKED`]).
 pub(crate) const fn packed(a: usize, b: usize) -> usize {
-    6 * a - a * (a + 1) / 2 + b
+    const ROW_START: [usize; 6] = [0, 6, 12, 16, 20, 22];
+    ROW_START[a] + b - (a & !1)
 }
 
 /// The 6 diagonal positions in the packed upper triangle.
@@ -60,6 +68,7 @@ mod gauss_newton;
 mod levenberg_marquardt;
 mod newton;
 mod normal;
+mod pair;
 mod report;
 mod termination;
 
@@ -69,7 +78,7 @@ pub use report::{SolveReport, Status};
 pub use termination::Termination;
 
 pub(crate) use newton::{damped_newton_step, newton_step};
-pub(crate) use normal::Normal;
+pub(crate) use normal::{Normal, Rows};
 pub(crate) use report::{covariance, failed, report};
 pub(crate) use termination::{step_small, stop_before_step};
 

@@ -1,7 +1,7 @@
 //! The Newton step: the `L D L^T` factorisation of the packed normal matrix and the
 //! two triangular solves, optionally with a Levenberg-Marquardt damping.
 
-use super::packed;
+use super::{PACKED, packed};
 
 /// The step `-H^-1 g` by the factorisation `H = L D L^T` (`L` unit lower triangular)
 /// of the packed symmetric `h`; `None` when a pivot `D_jj` is not positive (`h` is not
@@ -10,7 +10,7 @@ use super::packed;
 /// and the only division of each column is the one its successors wait for: the
 /// factorisation lies on the solve's critical path (docs/estimation.md, "Performance").
 #[inline]
-pub(crate) fn newton_step(h: &[f64; 21], g: &[f64; 6]) -> Option<[f64; 6]> {
+pub(crate) fn newton_step(h: &[f64; PACKED], g: &[f64; 6]) -> Option<[f64; 6]> {
     damped_newton_step::<false>(h, &[0.0; 6], g)
 }
 
@@ -19,7 +19,7 @@ pub(crate) fn newton_step(h: &[f64; 21], g: &[f64; 6]) -> Option<[f64; 6]> {
 #[allow(clippy::needless_range_loop)]
 #[inline]
 pub(crate) fn damped_newton_step<const DAMPED: bool>(
-    h: &[f64; 21],
+    h: &[f64; PACKED],
     damping: &[f64; 6],
     g: &[f64; 6],
 ) -> Option<[f64; 6]> {
@@ -78,8 +78,8 @@ mod tests {
     use super::*;
     use nalgebra::{Matrix6, Vector6};
 
-    fn packed_of(m: &Matrix6<f64>) -> [f64; 21] {
-        let mut h = [0.0; 21];
+    fn packed_of(m: &Matrix6<f64>) -> [f64; PACKED] {
+        let mut h = [0.0; PACKED];
         for a in 0..6 {
             for b in a..6 {
                 h[packed(a, b)] = m[(a, b)];
