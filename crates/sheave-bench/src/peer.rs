@@ -73,7 +73,8 @@ where
     #[inline]
     fn evaluate(&mut self) {
         let x = PoseVector::from_column_slice(self.x.as_slice());
-        let mut ctx = EvalContext::new(&self.problem.robot, &x, self.cache);
+        let p = &self.problem;
+        let mut ctx = EvalContext::with_parts(&p.robot, &x, self.cache, &p.parts);
         self.ok = true;
         for (k, c) in self.problem.channels.iter().enumerate() {
             match c.builtin.predict(&mut ctx) {

@@ -9,7 +9,7 @@
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
-use sheave_model::{CableState, Error, GeometryError, PoseFrame, PoseVector, Robot, Signal};
+use sheave_model::{CableState, Error, GeometryError, Parts, PoseFrame, PoseVector, Robot, Signal};
 use std::fmt::Debug;
 
 /// How a residual is formed from prediction and measurement.
@@ -45,6 +45,8 @@ pub struct EvalContext<'a> {
     frame: PoseFrame,
     x: PoseVector,
     cache: &'a mut [Option<(CableState, Vector3<f64>)>],
+    /// The state's parts to compute, per cable; a cable past its end gets all.
+    parts: &'a [Parts],
 }
 
 impl<'a> EvalContext<'a> {
@@ -54,12 +56,26 @@ impl<'a> EvalContext<'a> {
         x: &PoseVector,
         cache: &'a mut [Option<(CableState, Vector3<f64>)>],
     ) -> Self {
+        Self::with_parts(robot, x, cache, &[])
+    }
+
+    /// A context whose cable `k` (1-based) computes only the parts `parts[k - 1]` of
+    /// its state ([`Parts`]; the others read as NaN), every part for a cable past the
+    /// end of `parts`. For a problem whose channels are known to read no more (the
+    /// estimator's built-in channels; [`Builtin::parts`]).
+    pub fn with_parts(
+        robot: &'a Robot,
+        x: &PoseVector,
+        cache: &'a mut [Option<(CableState, Vector3<f64>)>],
+        parts: &'a [Parts],
+    ) -> Self {
         cache.iter_mut().for_each(|c| *c = None);
         EvalContext {
             robot,
             frame: PoseFrame::new(x),
             x: *x,
             cache,
+            parts,
         }
     }
 
@@ -119,7 +135,15 @@ impl<'a> EvalContext<'a> {
             });
         };
         let slot = &mut self.cache[k];
-        *slot = Some(cable.evaluate(&self.frame)?);
+        // One inlined copy of the evaluation per set of parts a built-in channel
+        // asks for, so that each is compiled with its parts constant (no tests).
+        let f = &self.frame;
+        *slot = Some(match self.parts.get(k).copied().unwrap_or(Parts::ALL) {
+            Parts::NONE => cable.evaluate_parts(f, Parts::NONE),
+            Parts::SWIVEL => cable.evaluate_parts(f, Parts::SWIVEL),
+            Parts::STRAIGHT_GRADIENT => cable.evaluate_parts(f, Parts::STRAIGHT_GRADIENT),
+            _ => cable.evaluate_parts(f, Parts::ALL),
+        }?);
         let Some((state, offset)) = slot else {
             unreachable!("filled above")
         };
@@ -155,6 +179,25 @@ impl CableView<'_> {
     }
 }
 
+/// The cable-state parts (per cable, in cable order) that the built-in channels
+/// `channels` read: what [`EvalContext::with_parts`] needs to evaluate for them.
+///
+/// ```
+/// use sheave_estimate::channel::{Builtin, parts_read};
+/// use sheave_model::Parts;
+/// let parts = parts_read([Builtin::CableLength(1), Builtin::SwivelAngle(2), Builtin::Ahrs(0)], 3);
+/// assert_eq!(parts, [Parts::NONE, Parts::SWIVEL, Parts::NONE]);
+/// ```
+pub fn parts_read(channels: impl IntoIterator<Item = Builtin>, cables: usize) -> Vec<Parts> {
+    let mut parts = vec![Parts::NONE; cables];
+    for (cable, p) in channels.into_iter().filter_map(|b| b.parts()) {
+        if let Some(slot) = parts.get_mut(cable.wrapping_sub(1)) {
+            *slot = slot.with(p);
+        }
+    }
+    parts
+}
+
 /// Built-in channel kinds, evaluated by a `match` inside the solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Builtin {
@@ -169,6 +212,17 @@ pub enum Builtin {
 }
 
 impl Builtin {
+    /// The cable (1-based) whose state this channel reads and the optional parts of
+    /// that state it needs ([`Parts`]); `None` for a channel that reads no cable.
+    pub fn parts(&self) -> Option<(usize, Parts)> {
+        match *self {
+            Builtin::CableLength(c) => Some((c, Parts::NONE)),
+            Builtin::SwivelAngle(c) => Some((c, Parts::SWIVEL)),
+            Builtin::Laser(c, _) => Some((c, Parts::STRAIGHT_GRADIENT)),
+            Builtin::Ahrs(_) => None,
+        }
+    }
+
     /// Prediction and Jacobian row.
     #[inline(always)]
     pub fn predict(&self, ctx: &mut EvalContext<'_>) -> Result<(f64, [f64; 6]), GeometryError> {

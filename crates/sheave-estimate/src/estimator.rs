@@ -2,13 +2,13 @@
 //! the previous sample's estimate within a segment, segments in parallel.
 
 use crate::EvalError;
-use crate::channel::{Builtin, ResidualKind};
+use crate::channel::{Builtin, EvalContext, ResidualKind};
 use crate::channel_set::ChannelSet;
 use crate::effect_model::{EffectModel, NoTheta, Prepared, RowEffects};
 use crate::solver::{AnySolver, GaussNewton, PoseProblem, Residual, SolveReport, Solver};
 use nalgebra::Vector3;
 use rayon::prelude::*;
-use sheave_model::{CableState, Pose, PoseVector, Robot, Signal, wrap_angle};
+use sheave_model::{CableState, Parts, Pose, PoseVector, Robot, Signal, wrap_angle};
 use sheave_model::{Dataset, Error};
 use std::time::Instant;
 
@@ -42,6 +42,8 @@ pub struct SampleProblem<'a> {
     /// Tolerances `T_i`.
     pub tol: &'a [f64],
     cache: &'a mut [Option<(CableState, Vector3<f64>)>],
+    /// The cable-state parts the channels read, per cable ([`EvalContext::with_parts`]).
+    parts: &'a [Parts],
     /// The effect model and this sample's inputs to it, when effects are on.
     effects: Option<(&'a EffectModel, &'a RowEffects)>,
 }
@@ -53,7 +55,7 @@ impl PoseProblem for SampleProblem<'_> {
         x: &PoseVector,
         mut sink: F,
     ) -> Result<(), EvalError> {
-        let mut ctx = crate::channel::EvalContext::new(self.robot, x, self.cache);
+        let mut ctx = EvalContext::with_parts(self.robot, x, self.cache, self.parts);
         // Zipped, so the loop indexes nothing: no bounds checks per residual.
         let data = self.z.iter().zip(self.w).zip(self.tol);
         for (k, (c, ((z, w), tol))) in self.compiled.iter().zip(data).enumerate() {
@@ -145,6 +147,9 @@ pub struct Estimator<S: Solver = AnySolver> {
     robot: Robot,
     set: ChannelSet,
     compiled: Vec<Compiled>,
+    /// The cable-state parts the built-in channels read, per cable; every part when a
+    /// user channel is among them (it may read any).
+    parts: Vec<Parts>,
     solver: S,
     effects: Option<EffectModel>,
     /// Start of each segment.
@@ -175,12 +180,18 @@ impl<S: Solver> Estimator<S> {
                 builtin: s.channel.builtin(&robot),
                 kind: s.channel.residual_kind(),
             })
-            .collect();
+            .collect::<Vec<Compiled>>();
+        let builtins: Option<Vec<Builtin>> = compiled.iter().map(|c| c.builtin).collect();
+        let parts = match builtins {
+            Some(b) => crate::channel::parts_read(b, robot.cable_count()),
+            None => vec![Parts::ALL; robot.cable_count()],
+        };
         let frame_box = robot.plausible_region();
         Estimator {
             robot,
             set,
             compiled,
+            parts,
             solver,
             effects: None,
             initial: InitialGuess::CommandOrHome,
@@ -288,9 +299,11 @@ impl<S: Solver> Estimator<S> {
     /// Borrows only; the one place a solve and its diagnostics build the problem.
     #[inline]
     fn problem<'a>(&'a self, ws: &'a mut Workspace) -> SampleProblem<'a> {
-        let (robot, effects) = match &self.effects {
-            Some(m) => (m.robot(), Some((m, &ws.effects))),
-            None => (&self.robot, None),
+        // The effect model's predictions read the whole state (the pulley centre,
+        // the tangency angle): every part with effects on.
+        let (robot, effects, parts) = match &self.effects {
+            Some(m) => (m.robot(), Some((m, &ws.effects)), &[][..]),
+            None => (&self.robot, None, &self.parts[..]),
         };
         SampleProblem {
             robot,
@@ -300,6 +313,7 @@ impl<S: Solver> Estimator<S> {
             w: &ws.w,
             tol: &ws.tol,
             cache: &mut ws.cache,
+            parts,
             effects,
         }
     }

@@ -113,10 +113,70 @@ impl FrameAnchor {
     /// `cable` is only used to label errors.
     #[inline(always)]
     pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
+        self.evaluate_parts(a, cable, Parts::ALL)
+    }
+
+    /// [`FrameAnchor::evaluate`] computing only `parts` of the optional parts.
+    #[inline(always)]
+    pub fn evaluate_parts(
+        &self,
+        a: &Vector3<f64>,
+        cable: usize,
+        parts: Parts,
+    ) -> Result<CableState, GeometryError> {
         match self {
-            FrameAnchor::SwivelPulley(p) => p.evaluate(a, cable),
+            FrameAnchor::SwivelPulley(p) => p.evaluate_parts(a, cable, parts),
             FrameAnchor::Point(p) => p.evaluate(a, cable),
         }
+    }
+}
+
+/// Which of a [`CableState`]'s optional parts an evaluation computes. The length, the
+/// straight length, the wrap and tangency angles and the direction are always
+/// computed (every other part needs them); a part left out costs nothing and reads
+/// as NaN. A point anchor computes everything, at no cost.
+///
+/// A solve asks only for what its channels read (a swivel angle's part only for a
+/// cable whose swivel angle is a channel): for a swivel pulley the swivel part is an
+/// `atan` and a division, the straight gradient a division, the points six
+/// multiply-adds (docs/estimation.md, "Performance").
+///
+/// ```
+/// use sheave_model::Parts;
+/// let p = Parts::SWIVEL.with(Parts::POINTS);
+/// assert!(p.contains(Parts::SWIVEL) && !p.contains(Parts::STRAIGHT_GRADIENT));
+/// assert!(Parts::ALL.contains(p) && Parts::NONE.with(p) == p);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Parts(u8);
+
+impl Parts {
+    /// Only the parts always computed.
+    pub const NONE: Parts = Parts(0);
+    /// The swivel angle and its gradient.
+    pub const SWIVEL: Parts = Parts(1);
+    /// The gradient of the straight length `d|a - b|/da`.
+    pub const STRAIGHT_GRADIENT: Parts = Parts(2);
+    /// The exit point and the pulley centre.
+    pub const POINTS: Parts = Parts(4);
+    /// Everything.
+    pub const ALL: Parts = Parts(7);
+
+    /// The parts of `self` and of `other`.
+    pub const fn with(self, other: Parts) -> Parts {
+        Parts(self.0 | other.0)
+    }
+
+    /// Whether every part of `other` is in `self`.
+    pub const fn contains(self, other: Parts) -> bool {
+        self.0 & other.0 == other.0
+    }
+}
+
+impl Default for Parts {
+    /// Everything ([`Parts::ALL`]).
+    fn default() -> Self {
+        Parts::ALL
     }
 }
 
@@ -127,30 +187,32 @@ pub struct CableState {
     pub length: f64,
     /// Length of the straight segment `|a - b|` (m).
     pub straight_length: f64,
-    /// Swivel angle `sigma` (rad, in (-pi, pi]); `None` for a point anchor.
+    /// Swivel angle `sigma` (rad, in (-pi, pi]); `None` for a point anchor, NaN when
+    /// [`Parts::SWIVEL`] was not evaluated.
     pub swivel_angle: Option<f64>,
     /// Wrap angle `beta = pi - psi` (rad); 0 for a point anchor. May exceed pi.
     pub wrap_angle: f64,
     /// Tangency angle `psi` (rad).
     pub tangency_angle: f64,
-    /// Exit point B where the cable leaves the pulley (D for a point anchor).
+    /// Exit point B where the cable leaves the pulley (D for a point anchor); NaN
+    /// without [`Parts::POINTS`].
     pub exit_point: Vector3<f64>,
     /// Unit cable direction `t = (a - b) / |a - b|`; the cable pulls the platform
     /// with `-tension * t`.
     pub direction: Vector3<f64>,
-    /// Pulley centre C (D for a point anchor).
+    /// Pulley centre C (D for a point anchor); NaN without [`Parts::POINTS`].
     pub center: Vector3<f64>,
     /// `dl/da` (= `direction`).
     pub length_gradient: Vector3<f64>,
-    /// `d|a - b|/da`.
+    /// `d|a - b|/da`; NaN without [`Parts::STRAIGHT_GRADIENT`].
     pub straight_gradient: Vector3<f64>,
-    /// `dsigma/da`; zero for a point anchor.
+    /// `dsigma/da`; zero for a point anchor, NaN without [`Parts::SWIVEL`].
     pub swivel_gradient: Vector3<f64>,
 }
 
 impl CableState {
     /// `dbeta/da`, from `l = r beta + |a - b|`: `(dl/da - d|a-b|/da) / r`; zero for a
-    /// point anchor.
+    /// point anchor, NaN without [`Parts::STRAIGHT_GRADIENT`].
     pub fn wrap_gradient(&self, r: f64) -> Vector3<f64> {
         if r > 0.0 {
             (self.length_gradient - self.straight_gradient) / r
@@ -162,10 +224,23 @@ impl CableState {
 
 impl SwivelPulley {
     /// Evaluates the pulley model for the platform anchor at world point `a`.
-    // Always inlined, so the state is built in the caller's cache slot rather than
-    // copied there (docs/estimation.md, "Performance").
     #[inline(always)]
     pub fn evaluate(&self, a: &Vector3<f64>, cable: usize) -> Result<CableState, GeometryError> {
+        self.evaluate_parts(a, cable, Parts::ALL)
+    }
+
+    /// [`SwivelPulley::evaluate`] computing only `parts` of the optional parts (the
+    /// others are NaN).
+    // Always inlined, so the state is built in the caller's cache slot rather than
+    // copied there, and a constant `parts` leaves no test (docs/estimation.md,
+    // "Performance").
+    #[inline(always)]
+    pub fn evaluate_parts(
+        &self,
+        a: &Vector3<f64>,
+        cable: usize,
+        parts: Parts,
+    ) -> Result<CableState, GeometryError> {
         let rho = a - self.d;
         let ri = self.i.dot(&rho);
         let rj = self.j.dot(&rho);
@@ -188,12 +263,17 @@ impl SwivelPulley {
         // sigma = atan2(rj, ri) by its half-angle tangent tan(sigma/2) = rj/(s + ri) =
         // (s - ri)/rj, the form free of cancellation on each side: one atan and one
         // division cost less than atan2, and agree with it to a few ulps.
-        let half = if ri >= 0.0 {
-            rj / (s + ri)
+        let swivel = parts.contains(Parts::SWIVEL);
+        let sigma = if swivel {
+            let half = if ri >= 0.0 {
+                rj / (s + ri)
+            } else {
+                (s - ri) / rj
+            };
+            2.0 * half.atan()
         } else {
-            (s - ri) / rj
+            f64::NAN
         };
-        let sigma = 2.0 * half.atan();
         // With the one above, five divisions in all: 1/s, q, 1/(1 + q^2) and 1/|a - b|,
         // each reused.
         let inv_s = 1.0 / s;
@@ -214,13 +294,26 @@ impl SwivelPulley {
         // sin and cos of psi = 2 atan(q) from the half-angle tangent q, without sin_cos.
         let inv_q2 = 1.0 / (1.0 + q * q);
         let (sin_p, cos_p) = (2.0 * q * inv_q2, (1.0 - q * q) * inv_q2);
-        let center = self.d + u * r;
-        let n = u * cos_p + self.k * sin_p;
-        let exit_point = center + n * r;
+        let nan = Vector3::repeat(f64::NAN);
+        let (center, exit_point) = if parts.contains(Parts::POINTS) {
+            let center = self.d + u * r;
+            let n = u * cos_p + self.k * sin_p;
+            (center, center + n * r)
+        } else {
+            (nan, nan)
+        };
         let direction = u * sin_p - self.k * cos_p;
         let straight = root;
-        let straight_gradient = (self.k * h + u * (s - r)) * (1.0 / straight);
-        let swivel_gradient = (self.j * cos_s - self.i * sin_s) * inv_s;
+        let straight_gradient = if parts.contains(Parts::STRAIGHT_GRADIENT) {
+            (self.k * h + u * (s - r)) * (1.0 / straight)
+        } else {
+            nan
+        };
+        let swivel_gradient = if swivel {
+            (self.j * cos_s - self.i * sin_s) * inv_s
+        } else {
+            nan
+        };
         Ok(CableState {
             length: r * beta + straight,
             straight_length: straight,

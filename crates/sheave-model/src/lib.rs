@@ -28,7 +28,7 @@ pub mod robot;
 pub mod signal;
 pub mod tension_law;
 
-pub use cable::{CableState, FrameAnchor, GeometryError, PointAnchor, SwivelPulley};
+pub use cable::{CableState, FrameAnchor, GeometryError, Parts, PointAnchor, SwivelPulley};
 pub use dataset::Dataset;
 pub use error::{Error, Location};
 pub use interference::{CABLE_CLEARANCE, CablePair, CableSegment};

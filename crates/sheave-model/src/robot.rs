@@ -3,7 +3,7 @@
 //! A [`Robot`] is built from a TOML description by [`crate::description`]; every
 //! invariant listed there holds for every `Robot` value.
 
-use crate::cable::{CableState, FrameAnchor, GeometryError};
+use crate::cable::{CableState, FrameAnchor, GeometryError, Parts};
 use crate::error::{Error, Location};
 use crate::pose::{Pose, PoseFrame, PoseVector};
 use nalgebra::{Matrix3, Vector3};
@@ -439,8 +439,21 @@ impl Cable {
     /// offset `R a'` that pose-Jacobian rows need (see [`PoseFrame::point_gradient_row`]).
     #[inline(always)]
     pub fn evaluate(&self, frame: &PoseFrame) -> Result<(CableState, Vector3<f64>), GeometryError> {
+        self.evaluate_parts(frame, Parts::ALL)
+    }
+
+    /// [`Cable::evaluate`] computing only `parts` of the state's optional parts (the
+    /// others are NaN; [`Parts`]).
+    #[inline(always)]
+    pub fn evaluate_parts(
+        &self,
+        frame: &PoseFrame,
+        parts: Parts,
+    ) -> Result<(CableState, Vector3<f64>), GeometryError> {
         let (a, offset) = frame.point(&self.platform_anchor);
-        self.anchor.evaluate(&a, self.index).map(|s| (s, offset))
+        self.anchor
+            .evaluate_parts(&a, self.index, parts)
+            .map(|s| (s, offset))
     }
 
     /// Cable length and its pose-Jacobian row at pose `x`.

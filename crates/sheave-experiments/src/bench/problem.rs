@@ -6,10 +6,10 @@ use nalgebra::{Rotation3, Unit, Vector3};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal, UnitSphere};
-use sheave_estimate::channel::{Builtin, EvalContext, ResidualKind};
+use sheave_estimate::channel::{Builtin, EvalContext, ResidualKind, parts_read};
 use sheave_estimate::{AnySolver, ChannelSet, Estimator, GaussNewton, Termination, Workspace};
 use sheave_model::{
-    CableState, Error, PoseVector, Robot, rotation_rpy, rpy_from_rotation, wrap_angle,
+    CableState, Error, Parts, PoseVector, Robot, rotation_rpy, rpy_from_rotation, wrap_angle,
 };
 use std::path::{Path, PathBuf};
 
@@ -57,6 +57,9 @@ pub struct Problem {
     pub channels: Vec<Lowered>,
     /// `sqrt(w_i) = 1/e_i`.
     pub sqrt_w: Vec<f64>,
+    /// The cable-state parts the channels read ([`parts_read`]), as the estimator
+    /// evaluates them.
+    pub parts: Vec<Parts>,
     /// The samples.
     pub samples: Vec<Sample>,
 }
@@ -97,12 +100,14 @@ pub fn load(name: &'static str, robot_path: &Path, model_path: &Path) -> Result<
         });
     }
     let sqrt_w = channels.iter().map(|c| 1.0 / c.e).collect();
+    let parts = parts_read(channels.iter().map(|c| c.builtin), robot.cable_count());
     Ok(Problem {
         name,
         robot,
         model_path: model_path.to_path_buf(),
         channels,
         sqrt_w,
+        parts,
         samples: Vec::new(),
     })
 }
@@ -134,7 +139,7 @@ impl Problem {
 
     /// Predictions of every channel at `x`, `None` where the geometry is undefined.
     pub fn predict(&self, x: &PoseVector, cache: &mut [Cache], out: &mut [f64]) -> Option<()> {
-        let mut ctx = EvalContext::new(&self.robot, x, cache);
+        let mut ctx = EvalContext::with_parts(&self.robot, x, cache, &self.parts);
         for (k, c) in self.channels.iter().enumerate() {
             out[k] = c.builtin.predict(&mut ctx).ok()?.0;
         }

@@ -169,7 +169,7 @@ pub fn counted_evaluations(p: &Problem, cache: &mut [Cache], rounds: usize) -> (
     let mut evals = 0;
     for _ in 0..rounds {
         for s in &p.samples {
-            let mut ctx = EvalContext::new(&p.robot, black_box(&s.start), cache);
+            let mut ctx = EvalContext::with_parts(&p.robot, black_box(&s.start), cache, &p.parts);
             let mut acc = 0.0;
             for c in &p.channels {
                 if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
@@ -206,7 +206,7 @@ pub fn eval_runner<'a>(p: &'a Problem, cache: &'a mut [Cache]) -> Runner<'a> {
         let s = &p.samples[i];
         let t = Instant::now();
         for _ in 0..BATCH {
-            let mut ctx = EvalContext::new(&p.robot, black_box(&s.start), cache);
+            let mut ctx = EvalContext::with_parts(&p.robot, black_box(&s.start), cache, &p.parts);
             let mut acc = 0.0;
             for c in &p.channels {
                 if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
