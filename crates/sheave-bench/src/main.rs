@@ -258,9 +258,9 @@ fn run(args: &Args) -> Result<(), String> {
             "ipanema3_eval_ns": eval_ipa_ns,
             "peer_ipanema3_gn_matched_ns": f_peer_ipa.median_ns,
             "speedup_ipanema3_gn_vs_peer": speedup_ipa,
-            "irma4u_gn_overhead_ns_per_eval": f_gn.median_ns / f_gn.evals_mean - eval_ns,
-            "irma4u_lm_overhead_ns_per_eval": f_lm.median_ns / f_lm.evals_mean - eval_ns,
-            "ipanema3_gn_overhead_ns_per_eval": f_ipa.median_ns / f_ipa.evals_mean - eval_ipa_ns,
+            "irma4u_gn_overhead_ns_per_eval": f_gn.per_eval_ns - eval_ns,
+            "irma4u_lm_overhead_ns_per_eval": f_lm.per_eval_ns - eval_ns,
+            "ipanema3_gn_overhead_ns_per_eval": f_ipa.per_eval_ns - eval_ipa_ns,
             "speedup_vs_peer": speedup,
             "speedup_gn_vs_peer": speedup_gn,
             "speedup_gn_vs_paper": PAPER_MS * 1e6 / f_gn.median_ns,
@@ -344,19 +344,16 @@ fn run(args: &Args) -> Result<(), String> {
     println!(
         "IPAnema 3 GN ratio (peer LM ~GN / sheave GN): {speedup_ipa:.2}x (target >= {TARGET_SPEEDUP}x: {}); one evaluation of its {m_ipa} residuals and rows: {eval_ipa_ns:.0} ns, per evaluation beyond it: sheave GN {:.0} ns, peer {:.0} ns",
         met(speedup_ipa >= TARGET_SPEEDUP),
-        f_ipa.median_ns / f_ipa.evals_mean - eval_ipa_ns,
-        f_peer_ipa.median_ns / f_peer_ipa.evals_mean - eval_ipa_ns
+        f_ipa.per_eval_ns - eval_ipa_ns,
+        f_peer_ipa.per_eval_ns - eval_ipa_ns
     );
-    let (over_gn, over_lm) = (
-        f_gn.median_ns / f_gn.evals_mean - eval_ns,
-        f_lm.median_ns / f_lm.evals_mean - eval_ns,
-    );
+    let (over_gn, over_lm) = (f_gn.per_eval_ns - eval_ns, f_lm.per_eval_ns - eval_ns);
     println!(
         "one evaluation of the 11 residuals and Jacobian rows (shared by sheave and the peer): {eval_ns:.0} ns (target <= {TARGET_EVAL_NS:.0} ns: {});\n  \
          per evaluation beyond it: sheave GN {over_gn:.0} ns, sheave LM {over_lm:.0} ns (target <= {TARGET_OVERHEAD_NS:.0} ns: {}), peer {:.0} ns",
         met(eval_ns <= TARGET_EVAL_NS),
         met(over_gn.max(over_lm) <= TARGET_OVERHEAD_NS),
-        f_peer.median_ns / f_peer.evals_mean - eval_ns
+        f_peer.per_eval_ns - eval_ns
     );
     println!(
         "IRMA4U GN median {:.0} ns (target <= {TARGET_GN_NS:.0} ns on a quiet machine: {}); the paper's 3.6 ms per solve is {:.0}x that",

@@ -6,9 +6,10 @@
 //! its stated intent that unreliable residuals weigh less. sheave uses `w_i = 1/e_i^2`
 //! (docs/estimation.md).
 //!
-//! The normal equations are accumulated row by row into fixed-size arrays (the packed
-//! upper triangle of `J^T W J`, and `J^T W r`), so the residual count is a run-time
-//! number and a solve allocates nothing (docs/estimation.md, "Real-time design").
+//! The normal equations are formed from a fixed-size buffer of the evaluation's rows
+//! into fixed-size arrays (the packed upper triangle of `J^T W J`, and `J^T W r`), so
+//! the residual count is a run-time number and a solve allocates nothing
+//! (docs/estimation.md, "Real-time design").
 
 /// Runs `$body` with `$i` bound to 0, 1, ..., 5 in turn: every index below is then a
 /// constant, so the 6x6 loops compile to straight-line code without bounds checks.

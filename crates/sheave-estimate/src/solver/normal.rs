@@ -1,5 +1,5 @@
-//! The normal equations `J^T W J`, `J^T W r` and the cost, accumulated residual by
-//! residual into fixed-size arrays.
+//! The normal equations `J^T W J`, `J^T W r` and the cost, formed from a buffer of
+//! the evaluation's rows into fixed-size arrays.
 
 use super::pair::Pair;
 use super::{DIAGONAL, PACKED, PoseProblem, Residual, packed};
@@ -8,8 +8,9 @@ use nalgebra::Matrix6;
 use sheave_model::PoseVector;
 
 /// The normal equations at one pose: `H = J^T W J` (its upper triangle packed row by
-/// row in whole column pairs, [`PACKED`] entries), `g = J^T W r`, `f = r^T W r / 2`. Plain arrays filled in place:
-/// a solve keeps one (Gauss-Newton) or two (Levenberg-Marquardt) on its stack.
+/// row in whole column pairs, [`PACKED`] entries), `g = J^T W r`, `f = r^T W r / 2`.
+/// Plain arrays filled in place: a solve keeps one (Gauss-Newton) or two
+/// (Levenberg-Marquardt) on its stack.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Normal {
     pub h: [f64; PACKED],

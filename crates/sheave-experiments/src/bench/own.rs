@@ -184,9 +184,9 @@ impl Own {
     fn overhead(&self) -> [f64; 3] {
         let [gn, lm, ipa] = &self.solvers;
         [
-            gn.median_ns / gn.evals_mean - self.eval_ns[0],
-            lm.median_ns / lm.evals_mean - self.eval_ns[0],
-            ipa.median_ns / ipa.evals_mean - self.eval_ns[1],
+            gn.per_eval_ns - self.eval_ns[0],
+            lm.per_eval_ns - self.eval_ns[0],
+            ipa.per_eval_ns - self.eval_ns[1],
         ]
     }
 

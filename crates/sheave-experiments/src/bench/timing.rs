@@ -52,6 +52,14 @@ pub struct Figures {
     pub iter_mean: f64,
     /// Mean residual evaluations.
     pub evals_mean: f64,
+    /// Residual evaluations of each sample's solve, in sample order (empty for the
+    /// evaluation runners: one each).
+    pub evaluations: Vec<u32>,
+    /// Median over the timed solves of each solve's time divided by its residual
+    /// evaluations (ns): the time per evaluation of a typical solve. Not the median
+    /// solve over the mean evaluations, which mixes a 3-evaluation median with a
+    /// mean below 3 (docs/estimation.md, "Performance").
+    pub per_eval_ns: f64,
     /// Fraction reported converged.
     pub converged: f64,
     /// Position error against the truth (m): mean, max.
@@ -89,6 +97,7 @@ pub fn figures(label: &str, samples: &[Sample], out: &[Outcome]) -> Figures {
         label: label.to_string(),
         iter_mean: out.iter().map(|o| o.iterations as f64).sum::<f64>() / n,
         evals_mean: out.iter().map(|o| o.evaluations as f64).sum::<f64>() / n,
+        evaluations: out.iter().map(|o| o.evaluations).collect(),
         converged: out.iter().filter(|o| o.converged).count() as f64 / n,
         pos_err: mean_max(it().map(|(s, o)| pe(&o.pose, &s.truth))),
         ori_err: mean_max(it().map(|(s, o)| oe(&o.pose, &s.truth))),
@@ -129,17 +138,31 @@ pub fn time_all(runners: &mut [Runner<'_>], n: usize, rounds: usize) -> Vec<Vec<
     times
 }
 
-/// Fills the time fields of `f` from per-solve times.
+/// The value at fraction `p` of the sorted `t` (nearest rank), NaN when empty.
+fn quantile(t: &[f64], p: f64) -> f64 {
+    t.get(((t.len() as f64 - 1.0) * p).round() as usize)
+        .copied()
+        .unwrap_or(f64::NAN)
+}
+
+/// Fills the time fields of `f` from per-solve times, in the order [`time_all`]
+/// returns them (every sample in turn, round after round).
 pub fn set_times(f: &mut Figures, t: &mut [f64]) {
-    t.sort_by(f64::total_cmp);
-    let q = |p: f64| {
-        t.get(((t.len() as f64 - 1.0) * p).round() as usize)
-            .copied()
-            .unwrap_or(f64::NAN)
+    let mut per_eval: Vec<f64> = if f.evaluations.is_empty() {
+        t.to_vec()
+    } else {
+        let n = f.evaluations.len();
+        t.iter()
+            .enumerate()
+            .map(|(k, &ns)| ns / f64::from(f.evaluations[k % n].max(1)))
+            .collect()
     };
-    f.median_ns = q(0.5);
-    f.p10_ns = q(0.1);
-    f.p90_ns = q(0.9);
+    per_eval.sort_by(f64::total_cmp);
+    f.per_eval_ns = quantile(&per_eval, 0.5);
+    t.sort_by(f64::total_cmp);
+    f.median_ns = quantile(t, 0.5);
+    f.p10_ns = quantile(t, 0.1);
+    f.p90_ns = quantile(t, 0.9);
 }
 
 /// `rounds` untimed passes of `est` over `samples` (the `--count` workload); returns
@@ -217,4 +240,29 @@ pub fn eval_runner<'a>(p: &'a Problem, cache: &'a mut [Cache]) -> Runner<'a> {
         }
         t.elapsed().as_nanos() as u64
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_time_per_evaluation_divides_each_solve_by_its_own_evaluations() {
+        // Two samples making 3 and 2 evaluations, two rounds: the per-evaluation times
+        // are 100, 50, 110, 55 ns; the median solve over the mean evaluations (300 /
+        // 2.5 = 120 ns) would overstate it.
+        let mut f = Figures {
+            evaluations: vec![3, 2],
+            ..Figures::default()
+        };
+        let mut t = [300.0, 100.0, 330.0, 110.0];
+        set_times(&mut f, &mut t);
+        assert_eq!(f.median_ns, 300.0);
+        assert_eq!(f.per_eval_ns, 100.0);
+        assert_eq!((f.p10_ns, f.p90_ns), (100.0, 330.0));
+        // An evaluation runner (no outcomes) makes one evaluation per run.
+        let mut e = Figures::default();
+        set_times(&mut e, &mut [7.0, 5.0, 6.0]);
+        assert_eq!((e.median_ns, e.per_eval_ns), (6.0, 6.0));
+    }
 }
