@@ -562,4 +562,71 @@ mod tests {
             }
         );
     }
+
+    /// Every built-in channel predicts bit for bit the same with only the parts
+    /// `parts_read` asks for as with every part, on each shipped robot (pulleys and
+    /// point anchors), and a part left out reads as NaN, so a channel that read one
+    /// it did not declare would fail loudly (a non-finite residual), never silently.
+    #[test]
+    fn the_parts_a_channel_declares_are_the_parts_it_reads() {
+        for name in ["irma4u", "ipanema3", "robocrane"] {
+            let robot = Robot::load(format!(
+                "{}/../../robots/{name}.toml",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .unwrap();
+            let n = robot.cable_count();
+            let pulleys: Vec<bool> = robot
+                .cables()
+                .iter()
+                .map(|c| c.anchor.radius() > 0.0)
+                .collect();
+            let mut channels = vec![Builtin::Ahrs(0), Builtin::Ahrs(1), Builtin::Ahrs(2)];
+            for c in 1..=n {
+                channels.push(Builtin::CableLength(c));
+                channels.push(Builtin::Laser(c, 0.01));
+                if pulleys[c - 1] {
+                    channels.push(Builtin::SwivelAngle(c));
+                }
+            }
+            let home = robot.home().to_vector();
+            for (k, d) in [[0.0; 6], [0.05, -0.03, 0.02, 0.04, -0.03, 0.1]]
+                .iter()
+                .enumerate()
+            {
+                let x = home + PoseVector::from_row_slice(d);
+                let (mut full_cache, mut lean_cache) = (vec![None; n], vec![None; n]);
+                let mut full = EvalContext::new(&robot, &x, &mut full_cache);
+                for b in &channels {
+                    let parts = parts_read([*b], n);
+                    let mut lean = EvalContext::with_parts(&robot, &x, &mut lean_cache, &parts);
+                    let (hf, rf) = b.predict(&mut full).unwrap();
+                    let (hl, rl) = b.predict(&mut lean).unwrap();
+                    assert_eq!(hf.to_bits(), hl.to_bits(), "{name} pose {k} {b:?}");
+                    assert_eq!(rf.map(f64::to_bits), rl.map(f64::to_bits), "{name} {b:?}");
+                    if let Some((c, p)) = b.parts() {
+                        let st = *lean.cable(c).unwrap().state;
+                        if pulleys[c - 1] {
+                            assert_eq!(
+                                st.exit_point.x.is_nan(),
+                                !p.contains(Parts::POINTS),
+                                "{name} {b:?}"
+                            );
+                            assert_eq!(
+                                st.straight_gradient.x.is_nan(),
+                                !p.contains(Parts::STRAIGHT_GRADIENT)
+                            );
+                            assert_eq!(
+                                st.swivel_angle.is_some_and(f64::is_nan),
+                                !p.contains(Parts::SWIVEL)
+                            );
+                        } else {
+                            // A point anchor computes everything.
+                            assert_eq!(st, *full.cable(c).unwrap().state);
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
