@@ -131,11 +131,11 @@ impl Normal {
     /// Accumulates the problem at `x` into `self`; `Err` on an undefined geometry.
     ///
     /// The evaluation hands its rows to a buffer (`rows`, the solve's scratch), and the
-    /// sums are formed from the buffer after the evaluation, [`ROWS`] rows at a time:
-    /// a pass of the evaluation calls out of line (the pulleys, `atan`), and every
-    /// vector register is lost at a call, so sums carried through it would be stored
-    /// and reloaded at every row; the tight loop of [`Normal::add_rows`] keeps them in
-    /// registers (docs/estimation.md, "Performance").
+    /// sums are formed from the buffer after the evaluation, [`ROWS`] rows at a time.
+    /// The evaluation calls out of line (the pulleys, `atan`) and every vector register
+    /// is lost at a call, so sums carried through it would be stored and reloaded at
+    /// every row; the tight loop of `Sums::add_rows` keeps them in registers
+    /// (docs/estimation.md, "Real-time design").
     #[inline]
     pub(crate) fn accumulate<P: PoseProblem>(
         &mut self,

@@ -3,10 +3,10 @@
 //! (part of every x86-64 target; the one `unsafe` in the solver, for a target-feature
 //! call the compiler cannot prove is enabled); elsewhere it is an array the optimiser
 //! may vectorise. Both do the same IEEE operations lane by lane (no
-//! fused multiply-add), so they give the same bits.
+//! fused multiply-add), so they give the same bits (tested against each other).
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
-mod imp {
+mod sse2 {
     use std::arch::x86_64::{
         __m128d, _mm_add_pd, _mm_cvtsd_f64, _mm_mul_pd, _mm_set_pd, _mm_set1_pd, _mm_unpackhi_pd,
         _mm_unpacklo_pd,
@@ -16,11 +16,13 @@ mod imp {
     #[derive(Clone, Copy, Debug)]
     pub(crate) struct Pair(__m128d);
 
-    // SAFETY (every `unsafe` block below): the only requirement of these intrinsics is
-    // the SSE2 target feature, which this module's `cfg` requires at compile time
-    // (every x86-64 target has it); none takes a pointer.
+    // SAFETY (every `unsafe` block below but `ZERO`'s): the only requirement of these
+    // intrinsics is the SSE2 target feature, which this module's `cfg` requires at
+    // compile time (every x86-64 target has it); none takes a pointer.
     #[allow(unsafe_code)]
     impl Pair {
+        // Here the `unsafe` is a transmute between two types of 16 bytes for which every
+        // bit pattern is valid (`_mm_setzero_pd` is not `const`).
         pub(crate) const ZERO: Pair =
             Pair(unsafe { std::mem::transmute::<[f64; 2], __m128d>([0.0; 2]) });
         #[inline(always)]
@@ -62,8 +64,9 @@ mod imp {
     }
 }
 
-#[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
-mod imp {
+// Compiled for tests everywhere, so that it is checked against the SSE2 lanes.
+#[cfg(any(test, not(all(target_arch = "x86_64", target_feature = "sse2"))))]
+mod portable {
     /// Two lanes `(lo, hi)`.
     #[derive(Clone, Copy, Debug)]
     pub(crate) struct Pair([f64; 2]);
@@ -104,4 +107,57 @@ mod imp {
     }
 }
 
-pub(crate) use imp::Pair;
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
+pub(crate) use sse2::Pair;
+
+#[cfg(not(all(target_arch = "x86_64", target_feature = "sse2")))]
+pub(crate) use portable::Pair;
+
+#[cfg(all(test, target_arch = "x86_64", target_feature = "sse2"))]
+mod tests {
+    use super::{portable, sse2};
+
+    /// The SSE2 lanes and the portable arrays give the same bits for every
+    /// operation, on values of mixed scale and sign (zeros, subnormals, infinities).
+    #[test]
+    fn the_sse2_and_portable_lanes_agree_bit_for_bit() {
+        let values = [
+            0.0,
+            -0.0,
+            1.0,
+            -3.5e-7,
+            2.2250738585072014e-308 / 3.0,
+            1.7e300,
+            f64::INFINITY,
+            0.1,
+            -123.456,
+        ];
+        for &a in &values {
+            for &b in &values {
+                for &c in &values {
+                    let (x, y, z) = (
+                        sse2::Pair::new(a, b),
+                        sse2::Pair::splat(c),
+                        sse2::Pair::new(b, c),
+                    );
+                    let (xp, yp, zp) = (
+                        portable::Pair::new(a, b),
+                        portable::Pair::splat(c),
+                        portable::Pair::new(b, c),
+                    );
+                    let bits = |l: [f64; 2]| l.map(f64::to_bits);
+                    let pairs = [
+                        (x.mul(y).lanes(), xp.mul(yp).lanes()),
+                        (x.add_mul(y, z).lanes(), xp.add_mul(yp, zp).lanes()),
+                        (x.splat_lo().lanes(), xp.splat_lo().lanes()),
+                        (x.splat_hi().lanes(), xp.splat_hi().lanes()),
+                        (sse2::Pair::ZERO.lanes(), portable::Pair::ZERO.lanes()),
+                    ];
+                    for (k, (s, p)) in pairs.into_iter().enumerate() {
+                        assert_eq!(bits(s), bits(p), "op {k} on {a}, {b}, {c}");
+                    }
+                }
+            }
+        }
+    }
+}
