@@ -1,9 +1,10 @@
 //! Two `f64` lanes, for the accumulation of the normal equations two entries at a
 //! time. On x86-64 a [`Pair`] is an SSE2 register, used through the SSE2 intrinsics
-//! (part of every x86-64 target; the one `unsafe` in the solver, for a target-feature
-//! call the compiler cannot prove is enabled); elsewhere it is an array the optimiser
-//! may vectorise. Both do the same IEEE operations lane by lane (no
-//! fused multiply-add), so they give the same bits (tested against each other).
+//! (part of every x86-64 target). The solver's only `unsafe` code is here: calls of
+//! target-feature functions that the compiler cannot prove enabled, and a constant
+//! zero. Elsewhere a [`Pair`] is an array the optimiser may vectorise. Both do the
+//! same IEEE operations lane by lane (no fused multiply-add), so they give the same
+//! bits (tested against each other).
 
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2"))]
 mod sse2 {
