@@ -150,6 +150,8 @@ pub struct Estimator<S: Solver = AnySolver> {
     /// The cable-state parts the built-in channels read, per cable; every part when a
     /// user channel is among them (it may read any).
     parts: Vec<Parts>,
+    /// The same with the effect model's predictions ([`EffectModel::parts_read`]).
+    effect_parts: Vec<Parts>,
     solver: S,
     effects: Option<EffectModel>,
     /// Start of each segment.
@@ -192,6 +194,7 @@ impl<S: Solver> Estimator<S> {
             set,
             compiled,
             parts,
+            effect_parts: Vec::new(),
             solver,
             effects: None,
             initial: InitialGuess::CommandOrHome,
@@ -248,6 +251,11 @@ impl<S: Solver> Estimator<S> {
     /// channel sees the perturbed geometry through its [`crate::EvalContext`].
     /// `model` must be built for the estimator's robot.
     pub fn with_effects(mut self, model: EffectModel) -> Self {
+        let builtins: Option<Vec<Builtin>> = self.compiled.iter().map(|c| c.builtin).collect();
+        self.effect_parts = match builtins {
+            Some(b) => model.parts_read(b),
+            None => vec![Parts::ALL; self.robot.cable_count()],
+        };
         self.effects = Some(model);
         self
     }
@@ -299,10 +307,8 @@ impl<S: Solver> Estimator<S> {
     /// Borrows only; the one place a solve and its diagnostics build the problem.
     #[inline]
     fn problem<'a>(&'a self, ws: &'a mut Workspace) -> SampleProblem<'a> {
-        // The effect model's predictions read the whole state (the pulley centre,
-        // the tangency angle): every part with effects on.
         let (robot, effects, parts) = match &self.effects {
-            Some(m) => (m.robot(), Some((m, &ws.effects)), &[][..]),
+            Some(m) => (m.robot(), Some((m, &ws.effects)), &self.effect_parts[..]),
             None => (&self.robot, None, &self.parts[..]),
         };
         SampleProblem {

@@ -9,7 +9,7 @@ use super::params::Block;
 use crate::channel::{Builtin, EvalContext};
 use nalgebra::{Matrix3, Vector3};
 use sheave_effects::catenary::sag_length;
-use sheave_model::{FrameAnchor, GeometryError, rpy_from_rotation};
+use sheave_model::{FrameAnchor, GeometryError, Parts, rpy_from_rotation};
 
 /// Where `d h / d theta` goes.
 pub trait ThetaSink {
@@ -135,6 +135,22 @@ pub(crate) fn length_radius_derivative(
 }
 
 impl EffectModel {
+    /// The cable-state parts (per cable) that [`EffectModel::predict_builtin`] reads
+    /// for the built-in channels `channels` when it adds no parameter derivatives (the
+    /// estimator's solve, [`NoTheta`]): each channel's own parts
+    /// ([`crate::channel::parts_read`]), and every part of a cable with sag (its
+    /// chord and pulley plane need the exit point, the centre and the straight
+    /// gradient). With parameter derivatives every part is read.
+    pub fn parts_read(&self, channels: impl IntoIterator<Item = Builtin>) -> Vec<Parts> {
+        let mut parts = crate::channel::parts_read(channels, self.robot.cable_count());
+        for (p, w) in parts.iter_mut().zip(&self.params.sag_weight) {
+            if *w > 0.0 {
+                *p = Parts::ALL;
+            }
+        }
+        parts
+    }
+
     /// Effect-aware prediction and pose-Jacobian row of built-in channel `b`, adding
     /// `d h / d theta` to `theta` (see [`ThetaSink`]). `ctx` must be built on
     /// [`EffectModel::robot`] (the perturbed geometry).
@@ -443,4 +459,59 @@ fn sag_terms(
         d_weight: sol.d_weight,
         d_radius: sol.d_x * hx.dot(&dd_dr) + sol.d_z * sz * dd_dr.z,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sheave_model::{PoseVector, Robot};
+
+    /// Without parameter derivatives, every built-in channel's effect-aware prediction
+    /// is bit for bit the same with only the parts `parts_read` asks for as with every
+    /// part: with sag (whose cables need all of them) and without.
+    #[test]
+    fn the_effect_model_reads_only_the_parts_it_declares() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+        let robot = Robot::load(format!("{root}/robots/irma4u.toml")).unwrap();
+        let n = robot.cable_count();
+        let mut channels = vec![Builtin::Ahrs(0), Builtin::Ahrs(1), Builtin::Ahrs(2)];
+        for c in 1..=n {
+            channels.extend([
+                Builtin::CableLength(c),
+                Builtin::SwivelAngle(c),
+                Builtin::Laser(c, 0.01),
+            ]);
+        }
+        let mut row = RowEffects::new(n);
+        for (k, c) in row.cables.iter_mut().enumerate() {
+            c.tension = 40.0 + 10.0 * k as f64;
+            c.usable = true;
+        }
+        for scenario in ["irma4u-all-effects", "irma4u-elasticity", "irma4u-sag"] {
+            let path = format!("{root}/models/scenarios/{scenario}.toml");
+            let model = EffectModel::load(&robot, path).unwrap();
+            let sag = model.params.sag_weight.iter().any(|w| *w > 0.0);
+            assert_eq!(sag, scenario != "irma4u-elasticity", "{scenario}");
+            let x =
+                robot.home().to_vector() + PoseVector::new(0.03, -0.02, 0.01, 0.02, -0.01, 0.05);
+            for b in &channels {
+                let parts = model.parts_read([*b]);
+                let (mut full_cache, mut lean_cache) = (vec![None; n], vec![None; n]);
+                let mut full = EvalContext::new(model.robot(), &x, &mut full_cache);
+                let mut lean = EvalContext::with_parts(model.robot(), &x, &mut lean_cache, &parts);
+                let (hf, rf) = model
+                    .predict_builtin(*b, &mut full, &row, &mut NoTheta)
+                    .unwrap();
+                let (hl, rl) = model
+                    .predict_builtin(*b, &mut lean, &row, &mut NoTheta)
+                    .unwrap();
+                assert_eq!(hf.to_bits(), hl.to_bits(), "{scenario} {b:?}");
+                assert_eq!(
+                    rf.map(f64::to_bits),
+                    rl.map(f64::to_bits),
+                    "{scenario} {b:?}"
+                );
+            }
+        }
+    }
 }
