@@ -136,7 +136,8 @@ impl<'a> EvalContext<'a> {
         };
         let slot = &mut self.cache[k];
         // One inlined copy of the evaluation per set of parts a built-in channel
-        // asks for, so that each is compiled with its parts constant (no tests).
+        // asks for, so that each is compiled with its parts constant (no tests); a
+        // cable read by channels asking for different parts gets every part.
         let f = &self.frame;
         *slot = Some(match self.parts.get(k).copied().unwrap_or(Parts::ALL) {
             Parts::NONE => cable.evaluate_parts(f, Parts::NONE),
