@@ -138,8 +138,8 @@ impl FrameAnchor {
 ///
 /// A solve asks only for what its channels read (a swivel angle's part only for a
 /// cable whose swivel angle is a channel): for a swivel pulley the swivel part is an
-/// `atan` and a division, the straight gradient a division, the points six
-/// multiply-adds (docs/estimation.md, "Performance").
+/// `atan` and a division, the straight gradient a division, the points a dozen
+/// multiply-adds (docs/estimation.md, "Real-time design").
 ///
 /// ```
 /// use sheave_model::Parts;
@@ -187,8 +187,8 @@ pub struct CableState {
     pub length: f64,
     /// Length of the straight segment `|a - b|` (m).
     pub straight_length: f64,
-    /// Swivel angle `sigma` (rad, in (-pi, pi]); `None` for a point anchor, NaN when
-    /// [`Parts::SWIVEL`] was not evaluated.
+    /// Swivel angle `sigma` (rad, in (-pi, pi]); `None` for a point anchor, `Some(NaN)`
+    /// when [`Parts::SWIVEL`] was not evaluated.
     pub swivel_angle: Option<f64>,
     /// Wrap angle `beta = pi - psi` (rad); 0 for a point anchor. May exceed pi.
     pub wrap_angle: f64,
