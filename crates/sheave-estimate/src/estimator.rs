@@ -22,6 +22,23 @@ struct Compiled {
     kind: ResidualKind,
 }
 
+/// The cable-state parts, per cable, that `read` says the channels need when all of
+/// them are built in; every part when a user channel is among them (it may read any).
+fn parts_of(
+    compiled: &[Compiled],
+    cables: usize,
+    read: impl FnOnce(Vec<Builtin>) -> Vec<Parts>,
+) -> Vec<Parts> {
+    match compiled
+        .iter()
+        .map(|c| c.builtin)
+        .collect::<Option<Vec<_>>>()
+    {
+        Some(b) => read(b),
+        None => vec![Parts::ALL; cables],
+    }
+}
+
 /// Column indices a channel reads.
 #[derive(Clone, Copy, Debug)]
 struct Columns {
@@ -183,11 +200,9 @@ impl<S: Solver> Estimator<S> {
                 kind: s.channel.residual_kind(),
             })
             .collect::<Vec<Compiled>>();
-        let builtins: Option<Vec<Builtin>> = compiled.iter().map(|c| c.builtin).collect();
-        let parts = match builtins {
-            Some(b) => crate::channel::parts_read(b, robot.cable_count()),
-            None => vec![Parts::ALL; robot.cable_count()],
-        };
+        let parts = parts_of(&compiled, robot.cable_count(), |b| {
+            crate::channel::parts_read(b, robot.cable_count())
+        });
         let frame_box = robot.plausible_region();
         Estimator {
             robot,
@@ -251,11 +266,9 @@ impl<S: Solver> Estimator<S> {
     /// channel sees the perturbed geometry through its [`crate::EvalContext`].
     /// `model` must be built for the estimator's robot.
     pub fn with_effects(mut self, model: EffectModel) -> Self {
-        let builtins: Option<Vec<Builtin>> = self.compiled.iter().map(|c| c.builtin).collect();
-        self.effect_parts = match builtins {
-            Some(b) => model.parts_read(b),
-            None => vec![Parts::ALL; self.robot.cable_count()],
-        };
+        self.effect_parts = parts_of(&self.compiled, self.robot.cable_count(), |b| {
+            model.parts_read(b)
+        });
         self.effects = Some(model);
         self
     }
