@@ -263,13 +263,57 @@ pub struct PoseFrame {
     pub rate_axes: Matrix3<f64>,
 }
 
+/// `|x| <= pi/4`: below it [`sin_cos`] is its own polynomials.
+const SMALL_ANGLE: f64 = std::f64::consts::FRAC_PI_4;
+
+/// `S(z) = (sin x - x) / x^3` and `C(z) = (cos x - 1 + z/2) / z^2`, `z = x^2 <=
+/// (pi/4)^2`: coefficients of `z^0` to `z^5` (the Taylor series' `-1/3!, 1/5!, ...` and
+/// `1/4!, -1/6!, ...`, adjusted for the interval), fitted by weighted least squares
+/// iterated to the minimax relative error (Lawson's algorithm, 150-bit precision):
+/// `1.1e-17` for the sine, `1.1e-18` for the cosine.
+const SIN: [f64; 6] = [
+    -0.166_666_666_666_666_3,
+    0.008_333_333_333_322_118,
+    -0.000_198_412_698_295_890_97,
+    2.755_731_362_125_504_2e-6,
+    -2.505_074_774_488_676_2e-8,
+    1.589_622_922_382_360_7e-10,
+];
+const COS: [f64; 6] = [
+    0.041_666_666_666_666_595,
+    -0.001_388_888_888_887_305_6,
+    2.480_158_728_885_084e-5,
+    -2.755_731_417_907_392e-7,
+    2.087_570_081_452_03e-9,
+    -1.135_853_521_688_412_9e-11,
+];
+
+/// `(sin x, cos x)`: for a platform's angles, `|x| <= pi/4`, two inlined polynomials
+/// in `x^2` by Estrin's scheme (three products deep), within 1 ulp of the C library's;
+/// beyond, the C library's `sin_cos`. The rotation of every evaluation starts with
+/// three of them, so their chain heads the evaluation's (docs/estimation.md,
+/// "Real-time design").
+#[inline(always)]
+fn sin_cos(x: f64) -> (f64, f64) {
+    if x.abs() > SMALL_ANGLE {
+        return x.sin_cos();
+    }
+    let z = x * x;
+    let (z2, z4) = (z * z, (z * z) * (z * z));
+    let estrin = |c: &[f64; 6]| (c[0] + c[1] * z) + (c[2] + c[3] * z) * z2 + (c[4] + c[5] * z) * z4;
+    // The sign of x keeps sin(-0) = -0.
+    let sin = (x + x * z * estrin(&SIN)).copysign(x);
+    let cos = (1.0 - 0.5 * z) + z2 * estrin(&COS);
+    (sin, cos)
+}
+
 impl PoseFrame {
     /// Evaluates the rotation and the rate axes of a pose vector.
     #[inline]
     pub fn new(x: &PoseVector) -> Self {
-        let (sr, cr) = x[3].sin_cos();
-        let (sp, cp) = x[4].sin_cos();
-        let (sy, cy) = x[5].sin_cos();
+        let (sr, cr) = sin_cos(x[3]);
+        let (sp, cp) = sin_cos(x[4]);
+        let (sy, cy) = sin_cos(x[5]);
         let rotation = Matrix3::new(
             cy * cp,
             cy * sp * sr - sy * cr,
@@ -317,6 +361,45 @@ impl PoseFrame {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_inlined_sine_and_cosine_are_within_one_ulp_of_the_c_library() {
+        // Distance in units in the last place of two finite doubles of one sign.
+        let ulps = |a: f64, b: f64| -> u64 {
+            if a == b {
+                return 0;
+            }
+            assert_eq!(a.signum(), b.signum(), "{a} vs {b}");
+            (a.to_bits() as i64 - b.to_bits() as i64).unsigned_abs()
+        };
+        let mut worst = (0, 0);
+        let mut check = |x: f64| {
+            let (s, c) = sin_cos(x);
+            let (ws, wc) = x.sin_cos();
+            worst = (worst.0.max(ulps(s, ws)), worst.1.max(ulps(c, wc)));
+        };
+        // Evenly over the polynomials' interval and over 300 decades towards zero,
+        // both signs, the borders and a few angles beyond them (the C library's).
+        let n = 1_000_000;
+        for k in 0..=n {
+            let x = SMALL_ANGLE * k as f64 / n as f64;
+            check(x);
+            check(-x);
+            check(SMALL_ANGLE * 10f64.powf(-300.0 * k as f64 / n as f64));
+        }
+        for k in -20_i64..=20 {
+            check(f64::from_bits((SMALL_ANGLE.to_bits() as i64 + k) as u64));
+        }
+        for x in [1.0, -2.0, 3.0, 1e3] {
+            assert_eq!(sin_cos(x), x.sin_cos());
+        }
+        assert_eq!(sin_cos(0.0), (0.0, 1.0));
+        assert_eq!(sin_cos(-0.0).0.to_bits(), (-0.0_f64).to_bits());
+        assert!(
+            worst.0 <= 1 && worst.1 <= 1,
+            "worst (sin, cos) {worst:?} ulp"
+        );
+    }
 
     #[test]
     fn parses_a_pose_and_names_each_problem() {
