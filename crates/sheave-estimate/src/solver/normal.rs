@@ -20,8 +20,11 @@ pub(crate) struct Normal {
     pub finite: bool,
 }
 
-/// Rows buffered between the evaluation and the accumulation.
-pub(crate) const ROWS: usize = 16;
+/// Rows buffered between the evaluation and the accumulation. Of 6, 8, 12 and 16,
+/// 8 was the fastest for IRMA4U's 11 rows (about 1.5 % on the GN median against 12 or
+/// 16; 6 was slower): its first 8 rows are summed while the last are still evaluated.
+/// IPAnema 3's 8 rows fill it once either way (docs/estimation.md, "Real-time design").
+pub(crate) const ROWS: usize = 8;
 
 /// One buffered residual: its Jacobian row, value and weight.
 #[derive(Clone, Copy, Debug)]
