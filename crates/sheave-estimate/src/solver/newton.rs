@@ -34,8 +34,11 @@ pub(crate) fn damped_newton_step<const DAMPED: bool>(
         } else {
             h[packed(jc, jc)]
         };
+        // L_jk^2 D_kk as (L_jk D_kk)^2 / D_kk: the square is ready before the
+        // division it waits for, so each pivot is one product and one difference
+        // after its predecessor's division, not two products.
         for k in 0..jc {
-            d -= l[jc][k] * ld[jc][k];
+            d -= ld[jc][k] * ld[jc][k] * inv[k];
         }
         pivots_positive &= d > 0.0;
         inv[jc] = 1.0 / d;
