@@ -67,8 +67,9 @@ pub(crate) fn damped_newton_step<const DAMPED: bool>(
     });
     unroll6!(ir => {
         let i = 5 - ir;
+        // The latest value, y[i + 1], last: one product and one difference after it.
         let mut v = y[i] * inv[i];
-        for k in i + 1..6 {
+        for k in (i + 1..6).rev() {
             v -= l[k][i] * y[k];
         }
         y[i] = v;
