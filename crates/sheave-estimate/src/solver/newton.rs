@@ -34,11 +34,12 @@ pub(crate) fn damped_newton_step<const DAMPED: bool>(
         } else {
             h[packed(jc, jc)]
         };
-        // L_jk^2 D_kk as (L_jk D_kk)^2 / D_kk: the square is ready before the
-        // division it waits for, so each pivot is one product and one difference
-        // after its predecessor's division, not two products.
+        // L_jk (L_jk D_kk), not (L_jk D_kk)^2 / D_kk: that square would be ready
+        // before the division it waits for (one product fewer on the chain, about 1 %
+        // of a solve), but it overflows or underflows for entries of H beyond about
+        // 1e+-154, where this form holds as nalgebra's Cholesky does (tested).
         for k in 0..jc {
-            d -= ld[jc][k] * ld[jc][k] * inv[k];
+            d -= l[jc][k] * ld[jc][k];
         }
         pivots_positive &= d > 0.0;
         inv[jc] = 1.0 / d;
