@@ -23,7 +23,7 @@
 //! assert!(placed.to_string().starts_with("models/my.toml, channel 3: cable 9"));
 //! ```
 
-use std::fmt;
+use std::fmt::{self, Write as _};
 
 /// Where a problem is.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -245,12 +245,30 @@ impl fmt::Display for Error {
         if self.location != Location::Unplaced {
             write!(f, "{}: ", self.location)?;
         }
-        f.write_str(&self.message)?;
+        write_one_line(f, &self.message)?;
         if !self.hint.is_empty() {
-            write!(f, "; fix: {}", self.hint)?;
+            f.write_str("; fix: ")?;
+            write_one_line(f, &self.hint)?;
         }
         Ok(())
     }
+}
+
+/// Writes `text` with its control characters escaped (`\r`, `\n`, `\u{1b}`, ...), so
+/// that an error stays one line whatever input it echoes: a parser's message may quote
+/// a key or value that holds them.
+fn write_one_line(f: &mut fmt::Formatter<'_>, text: &str) -> fmt::Result {
+    if !text.chars().any(char::is_control) {
+        return f.write_str(text);
+    }
+    for c in text.chars() {
+        if c.is_control() {
+            write!(f, "{}", c.escape_default())?;
+        } else {
+            f.write_char(c)?;
+        }
+    }
+    Ok(())
 }
 
 impl std::error::Error for Error {}
@@ -266,6 +284,23 @@ impl From<Error> for String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_error_echoing_control_characters_stays_one_line() {
+        // A parser's message quoting a value with a carriage return, as toml's "unknown
+        // variant" does.
+        let e = Error::new(
+            Location::text("s.toml", 7, 8, ""),
+            "unknown variant `elas\rticity`\n",
+            "use one of\tthese",
+        );
+        let line = e.to_string();
+        assert_eq!(
+            line,
+            "s.toml:7:8: unknown variant `elas\\rticity`\\n; fix: use one of\\tthese"
+        );
+        assert!(!line.chars().any(char::is_control));
+    }
 
     #[test]
     fn every_location_prints_before_the_message() {
