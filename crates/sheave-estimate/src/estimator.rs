@@ -164,11 +164,11 @@ pub struct Estimator<S: Solver = AnySolver> {
     robot: Robot,
     set: ChannelSet,
     compiled: Vec<Compiled>,
-    /// The cable-state parts the built-in channels read, per cable; every part when a
-    /// user channel is among them (it may read any).
+    /// The cable-state parts the solve's predictions read, per cable: the built-in
+    /// channels' own, or with effects on the effect model's
+    /// ([`EffectModel::parts_read`]); every part when a user channel is among them (it
+    /// may read any).
     parts: Vec<Parts>,
-    /// The same with the effect model's predictions ([`EffectModel::parts_read`]).
-    effect_parts: Vec<Parts>,
     solver: S,
     effects: Option<EffectModel>,
     /// Start of each segment.
@@ -209,7 +209,6 @@ impl<S: Solver> Estimator<S> {
             set,
             compiled,
             parts,
-            effect_parts: Vec::new(),
             solver,
             effects: None,
             initial: InitialGuess::CommandOrHome,
@@ -266,7 +265,7 @@ impl<S: Solver> Estimator<S> {
     /// channel sees the perturbed geometry through its [`crate::EvalContext`].
     /// `model` must be built for the estimator's robot.
     pub fn with_effects(mut self, model: EffectModel) -> Self {
-        self.effect_parts = parts_of(&self.compiled, self.robot.cable_count(), |b| {
+        self.parts = parts_of(&self.compiled, self.robot.cable_count(), |b| {
             model.parts_read(b)
         });
         self.effects = Some(model);
@@ -320,9 +319,9 @@ impl<S: Solver> Estimator<S> {
     /// Borrows only; the one place a solve and its diagnostics build the problem.
     #[inline]
     fn problem<'a>(&'a self, ws: &'a mut Workspace) -> SampleProblem<'a> {
-        let (robot, effects, parts) = match &self.effects {
-            Some(m) => (m.robot(), Some((m, &ws.effects)), &self.effect_parts[..]),
-            None => (&self.robot, None, &self.parts[..]),
+        let (robot, effects) = match &self.effects {
+            Some(m) => (m.robot(), Some((m, &ws.effects))),
+            None => (&self.robot, None),
         };
         SampleProblem {
             robot,
@@ -332,7 +331,7 @@ impl<S: Solver> Estimator<S> {
             w: &ws.w,
             tol: &ws.tol,
             cache: &mut ws.cache,
-            parts,
+            parts: &self.parts,
             effects,
         }
     }

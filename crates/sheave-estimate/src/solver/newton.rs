@@ -93,59 +93,55 @@ mod tests {
         h
     }
 
+    /// A badly scaled positive definite `H = J^T J`, as `J^T W J` is (m and rad
+    /// columns), and a gradient `g`, varied by `seed`. The sine of a non-linear index
+    /// gives full rank (the sine of a linear one has rank 2).
+    fn system(seed: u32) -> (Matrix6<f64>, Vector6<f64>) {
+        let f = |a: usize, b: usize| {
+            ((seed as f64 + 1.3) * (a * a * 13 + b * b * b * 7 + a * b * 5 + 1) as f64).sin()
+        };
+        let j = nalgebra::SMatrix::<f64, 11, 6>::from_fn(|r, c| {
+            f(r, c) * [1e3, 1e3, 1e3, 1.0, 1.0, 1e-2][c]
+        });
+        (j.transpose() * j, Vector6::from_fn(|a, _| f(a, 9)))
+    }
+
+    fn lanes(g: &Vector6<f64>) -> [f64; 6] {
+        [g[0], g[1], g[2], g[3], g[4], g[5]]
+    }
+
+    /// Every entry of `got` within `1e-9 |want|_max` of `want`.
+    fn assert_step(got: &[f64; 6], want: &Vector6<f64>, what: &str) {
+        for k in 0..6 {
+            assert!(
+                (got[k] - want[k]).abs() <= 1e-9 * want.amax(),
+                "{what}: {got:?} vs {want}"
+            );
+        }
+    }
+
     #[test]
     fn newton_step_agrees_with_nalgebra_cholesky() {
-        // Badly scaled positive definite matrices, as J^T W J is (m and rad columns).
         for seed in 0..50_u32 {
-            // sin of a non-linear index: full rank (sin of a linear one has rank 2).
-            let f = |a: usize, b: usize| {
-                ((seed as f64 + 1.3) * (a * a * 13 + b * b * b * 7 + a * b * 5 + 1) as f64).sin()
-            };
-            let j = nalgebra::SMatrix::<f64, 11, 6>::from_fn(|r, c| {
-                f(r, c) * [1e3, 1e3, 1e3, 1.0, 1.0, 1e-2][c]
-            });
-            let m = j.transpose() * j;
-            let g = Vector6::from_fn(|a, _| f(a, 9));
+            let (m, g) = system(seed);
             let want = -m.cholesky().expect("positive definite").solve(&g);
-            let got = newton_step(&packed_of(&m), &[g[0], g[1], g[2], g[3], g[4], g[5]])
-                .expect("positive definite");
-            for k in 0..6 {
-                assert!(
-                    (got[k] - want[k]).abs() <= 1e-9 * want.amax(),
-                    "seed {seed}: {got:?} vs {want}"
-                );
-            }
+            let got = newton_step(&packed_of(&m), &lanes(&g)).expect("positive definite");
+            assert_step(&got, &want, &format!("seed {seed}"));
         }
     }
 
     #[test]
     fn the_damped_step_agrees_with_nalgebra_cholesky_of_the_damped_matrix() {
-        // Levenberg-Marquardt's system H + diag(damping), H badly scaled as J^T W J is.
+        // Levenberg-Marquardt's system H + diag(damping).
         for seed in 0..50_u32 {
-            let f = |a: usize, b: usize| {
-                ((seed as f64 + 1.3) * (a * a * 13 + b * b * b * 7 + a * b * 5 + 1) as f64).sin()
-            };
-            let j = nalgebra::SMatrix::<f64, 11, 6>::from_fn(|r, c| {
-                f(r, c) * [1e3, 1e3, 1e3, 1.0, 1.0, 1e-2][c]
-            });
-            let m = j.transpose() * j;
-            let g = Vector6::from_fn(|a, _| f(a, 9));
+            let (m, g) = system(seed);
             for lambda in [1e-6, 1e-2, 1.0, 1e4] {
                 let damping: [f64; 6] = std::array::from_fn(|k| lambda * m[(k, k)]);
                 let damped = m + Matrix6::from_diagonal(&Vector6::from(damping));
                 let want = -damped.cholesky().expect("positive definite").solve(&g);
-                let got = damped_newton_step::<true>(
-                    &packed_of(&m),
-                    &damping,
-                    &[g[0], g[1], g[2], g[3], g[4], g[5]],
-                )
-                .expect("positive definite");
-                for k in 0..6 {
-                    assert!(
-                        (got[k] - want[k]).abs() <= 1e-9 * want.amax(),
-                        "seed {seed}, lambda {lambda}: {got:?} vs {want}"
-                    );
-                }
+                let got = damped_newton_step::<true>(&packed_of(&m), &damping, &lanes(&g))
+                    .expect("positive definite");
+                assert_step(&got, &want, &format!("seed {seed}, lambda {lambda}"));
             }
         }
     }
@@ -156,13 +152,7 @@ mod tests {
         // finite and normal: nalgebra's Cholesky gives it for s = 1e-170 to 1e160 (H's
         // entries up to about 1e6 here, so s H from about 1e-170 to 1e166); weights
         // 1 / e^2 of an error model's e from 1e-80 to 1e80 scale H so.
-        let f =
-            |a: usize, b: usize| (2.3 * (a * a * 13 + b * b * b * 7 + a * b * 5 + 1) as f64).sin();
-        let j = nalgebra::SMatrix::<f64, 11, 6>::from_fn(|r, c| {
-            f(r, c) * [1e3, 1e3, 1e3, 1.0, 1.0, 1e-2][c]
-        });
-        let m = j.transpose() * j;
-        let g = Vector6::from_fn(|a, _| f(a, 9));
+        let (m, g) = system(1);
         let want = -m.cholesky().expect("positive definite").solve(&g);
         for s in [1e-170, 1e-160, 1e-150, 1e150, 1e160] {
             let (ms, gs) = (m * s, g * s);
@@ -170,18 +160,10 @@ mod tests {
                 .cholesky()
                 .expect("nalgebra: positive definite")
                 .solve(&gs);
-            assert!(
-                (reference - want).amax() <= 1e-9 * want.amax(),
-                "nalgebra at {s:e}"
-            );
-            let got = newton_step(&packed_of(&ms), &[gs[0], gs[1], gs[2], gs[3], gs[4], gs[5]])
+            assert_step(&lanes(&reference), &want, &format!("nalgebra at {s:e}"));
+            let got = newton_step(&packed_of(&ms), &lanes(&gs))
                 .unwrap_or_else(|| panic!("scale {s:e}: refused as not positive definite"));
-            for k in 0..6 {
-                assert!(
-                    (got[k] - want[k]).abs() <= 1e-9 * want.amax(),
-                    "scale {s:e}: {got:?} vs {want}"
-                );
-            }
+            assert_step(&got, &want, &format!("scale {s:e}"));
         }
     }
 

@@ -185,6 +185,21 @@ pub fn counted_solves(
     (solves, evals)
 }
 
+/// One evaluation of every residual and Jacobian row of `p` at `x`, with the parts the
+/// estimator evaluates: the shared evaluation that [`eval_runner`] times and
+/// [`counted_evaluations`] counts. The results reach `black_box`, so none is skipped.
+#[inline(always)]
+fn evaluate_all(p: &Problem, cache: &mut [Cache], x: &PoseVector) {
+    let mut ctx = EvalContext::with_parts(&p.robot, black_box(x), cache, &p.parts);
+    let mut acc = 0.0;
+    for c in &p.channels {
+        if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
+            acc += h + row[0] + row[5];
+        }
+    }
+    black_box(acc);
+}
+
 /// `rounds` passes of one evaluation of every residual and Jacobian row of `p` at each
 /// sample's start (the `--count eval` workload, the body of [`eval_runner`]).
 #[inline(never)]
@@ -192,14 +207,7 @@ pub fn counted_evaluations(p: &Problem, cache: &mut [Cache], rounds: usize) -> (
     let mut evals = 0;
     for _ in 0..rounds {
         for s in &p.samples {
-            let mut ctx = EvalContext::with_parts(&p.robot, black_box(&s.start), cache, &p.parts);
-            let mut acc = 0.0;
-            for c in &p.channels {
-                if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
-                    acc += h + row[0] + row[5];
-                }
-            }
-            black_box(acc);
+            evaluate_all(p, cache, &s.start);
             evals += 1;
         }
     }
@@ -229,14 +237,7 @@ pub fn eval_runner<'a>(p: &'a Problem, cache: &'a mut [Cache]) -> Runner<'a> {
         let s = &p.samples[i];
         let t = Instant::now();
         for _ in 0..BATCH {
-            let mut ctx = EvalContext::with_parts(&p.robot, black_box(&s.start), cache, &p.parts);
-            let mut acc = 0.0;
-            for c in &p.channels {
-                if let Ok((h, row)) = c.builtin.predict(&mut ctx) {
-                    acc += h + row[0] + row[5];
-                }
-            }
-            black_box(acc);
+            evaluate_all(p, cache, &s.start);
         }
         t.elapsed().as_nanos() as u64
     })
